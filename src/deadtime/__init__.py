@@ -1,0 +1,43 @@
+"""deadtime: control of processes with dead time, constraints and modelling errors.
+
+The support package of the *deadtime* course (after L. R. da Silva, UFSC 2023).
+
+Plants and models
+    :class:`DelayedTF`, :func:`fopdt`, :func:`ipdt`, :func:`ufopdt`,
+    :func:`parse_plant`, :func:`c2d`, :class:`DiscreteModel`
+Controllers
+    :class:`Controller` (the protocol), :class:`DiscreteController`,
+    :class:`LinearController`
+Simulation
+    :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`
+Indices
+    :func:`performance_index` (J), :func:`margins` (Ms, DM, PM, wc),
+    :func:`robustness_index` (RI), :func:`uncertainty_bound`, :func:`plot_robustness`
+"""
+
+from .plants import DelayedTF, fopdt, ipdt, ufopdt
+from .parse import parse_plant
+from .discretize import DiscreteModel, c2d, zoh_state_space
+from .controller import Controller, DiscreteController, LinearController
+from .signals import Signal, step
+from .simulate import Limits, SimResult, simulate
+from .indices import (
+    Margins,
+    loop_response,
+    margins,
+    performance_index,
+    plot_robustness,
+    robustness_index,
+    uncertainty_bound,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DelayedTF", "fopdt", "ipdt", "ufopdt", "parse_plant",
+    "DiscreteModel", "c2d", "zoh_state_space",
+    "Controller", "DiscreteController", "LinearController",
+    "Signal", "step", "Limits", "SimResult", "simulate",
+    "Margins", "margins", "loop_response", "performance_index", "robustness_index",
+    "uncertainty_bound", "plot_robustness",
+]

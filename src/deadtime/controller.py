@@ -1,0 +1,217 @@
+"""The controller protocol shared by every controller of the course.
+
+A controller is a discrete-time object sampled every ``Ts`` seconds. At each
+sampling instant ``k`` the loop (``simulate``, a widget, a real plant) does::
+
+    u_wanted = controller.compute(r_k, y_k)   # reference and measured output
+    u_applied = actuator(u_wanted)            # saturation, rate limit, ...
+    controller.update(u_applied)              # what the plant really got
+
+``compute`` returns the control the controller wants; ``update`` tells it the
+control that was really applied, so that anti-windup schemes, predictors and
+GPC's past-input memory stay consistent with the plant. ``compute`` is called
+exactly once per sample and is always followed by one ``update``. ``reset``
+puts the controller back to its initial state (at rest, all memories zero);
+``simulate`` calls it before every run, so one controller object can be
+simulated many times.
+
+Controllers that also have a linear feedback part expose ``freqresp(w)`` (the
+response of the feedback path ``C(e^{jwTs})`` at ``w`` in rad/s) and ``dt``
+(= ``Ts``, python-control's name), so :func:`deadtime.margins` accepts them.
+
+:class:`LinearController` is the simplest member of the family: a fixed
+two-degree-of-freedom discrete transfer function with no anti-windup.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["Controller", "DiscreteController", "LinearController", "DiscreteFilter"]
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the simulator needs from a controller (see the module docstring)."""
+
+    Ts: float
+
+    def reset(self) -> None:
+        """Return to the initial state (zero memories)."""
+
+    def compute(self, r: float, y: float) -> float:
+        """Control wanted at this sample, from the reference and the measured output."""
+
+    def update(self, u_applied: float) -> None:
+        """The control the actuator really applied at this sample."""
+
+
+class DiscreteController:
+    """Convenience base class: stores ``Ts``, has a no-op ``update`` and ``reset``.
+
+    Subclasses implement :meth:`compute` (and usually :meth:`reset`).
+    """
+
+    def __init__(self, Ts):
+        if isinstance(Ts, bool) or not isinstance(Ts, numbers.Real) or not np.isfinite(Ts) or Ts <= 0:
+            raise ValueError(f"Ts (sampling period) must be a finite number > 0, got {Ts!r}")
+        self.Ts = float(Ts)
+
+    @property
+    def dt(self):
+        """Sampling period, under python-control's name."""
+        return self.Ts
+
+    def reset(self):
+        pass
+
+    def compute(self, r, y):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def update(self, u_applied):
+        pass
+
+
+class DiscreteFilter:
+    """``y = N(z^-1)/D(z^-1) x`` run one sample at a time (direct form II transposed).
+
+    ``num`` and ``den`` are coefficients in ascending powers of ``z^-1``;
+    ``den[0]`` must be non-zero. Implemented with plain Python floats: for the
+    low orders of controllers this is several times faster than numpy calls.
+    """
+
+    __slots__ = ("b", "a", "z", "n")
+
+    def __init__(self, num, den):
+        num = [float(v) for v in np.atleast_1d(np.asarray(num, dtype=float))]
+        den = [float(v) for v in np.atleast_1d(np.asarray(den, dtype=float))]
+        if not den or den[0] == 0:
+            raise ValueError("den[0] must be non-zero")
+        if not all(np.isfinite(num)) or not all(np.isfinite(den)):
+            raise ValueError("filter coefficients must be finite")
+        n = max(len(num), len(den))
+        num += [0.0] * (n - len(num))
+        den += [0.0] * (n - len(den))
+        a0 = den[0]
+        self.b = [v / a0 for v in num]
+        self.a = [v / a0 for v in den]
+        self.n = n
+        self.z = [0.0] * (n - 1)
+
+    def reset(self):
+        self.z = [0.0] * (self.n - 1)
+
+    def step(self, x):
+        b, a, z = self.b, self.a, self.z
+        y = b[0] * x + (z[0] if z else 0.0)
+        for i in range(len(z)):
+            nxt = z[i + 1] if i + 1 < len(z) else 0.0
+            z[i] = b[i + 1] * x - a[i + 1] * y + nxt
+        return y
+
+    def freqresp(self, w, Ts):
+        zi = np.exp(-1j * np.asarray(w, dtype=float) * Ts)
+        return np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi)
+
+
+def _tf_z(tf, name):
+    """Numerator and denominator of a discrete python-control TF in powers of z^-1."""
+    num = np.trim_zeros(np.asarray(tf.num[0][0], dtype=float), "f")
+    den = np.trim_zeros(np.asarray(tf.den[0][0], dtype=float), "f")
+    if num.size == 0:
+        num = np.zeros(1)
+    if num.size > den.size:
+        raise ValueError(f"{name} is not causal (numerator degree in z above the denominator's)")
+    # num(z)/den(z) = z^-(nd-nn) num(z^-1 ...) / den(z^-1 ...)
+    lag = den.size - num.size
+    return np.concatenate([np.zeros(lag), num]), den
+
+
+def _as_filter(obj, Ts, name):
+    """A DiscreteFilter from a discrete control TF, a (num, den) pair in z^-1, or a number."""
+    if obj is None:
+        return None
+    if isinstance(obj, numbers.Real) and not isinstance(obj, bool):
+        return DiscreteFilter([float(obj)], [1.0])
+    try:
+        import control
+
+        if isinstance(obj, control.TransferFunction):
+            if obj.ninputs != 1 or obj.noutputs != 1:
+                raise ValueError(f"{name} must be SISO")
+            if obj.dt in (0, None) or obj.dt is True:
+                raise ValueError(
+                    f"{name} is a continuous (or unspecified-dt) transfer function; discretize it "
+                    f"first, e.g. LinearController.from_continuous(C, Ts)"
+                )
+            if abs(obj.dt - Ts) > 1e-12 * Ts:
+                raise ValueError(f"{name} has dt={obj.dt} but the controller runs with Ts={Ts}")
+            return DiscreteFilter(*_tf_z(obj, name))
+    except ImportError:  # pragma: no cover
+        pass
+    if isinstance(obj, (tuple, list)) and len(obj) == 2:
+        return DiscreteFilter(obj[0], obj[1])
+    raise TypeError(f"{name} must be a discrete control.TransferFunction, a (num, den) pair in z^-1, or a number")
+
+
+class LinearController(DiscreteController):
+    """Fixed 2DOF discrete controller ``u = C(z) [F(z) r - y]``, without anti-windup.
+
+    Parameters
+    ----------
+    C : control.TransferFunction (discrete) or (num, den) in powers of z^-1
+        Feedback controller.
+    Ts : float
+        Sampling period; taken from ``C.dt`` when ``C`` is a python-control TF.
+    F : same types as ``C``, or a number, optional
+        Reference prefilter (default 1).
+
+    The controller ignores what the actuator applied (``update`` does nothing):
+    under saturation its integrator winds up, which is what the anti-windup
+    chapter starts from.
+    """
+
+    def __init__(self, C, Ts=None, F=None):
+        if Ts is None:
+            Ts = getattr(C, "dt", None)
+            if Ts in (None, 0, True, False):
+                raise ValueError("Ts is required when C is not a discrete control.TransferFunction")
+        super().__init__(Ts)
+        self._C = _as_filter(C, self.Ts, "C")
+        self._F = _as_filter(F, self.Ts, "F")
+
+    @classmethod
+    def from_continuous(cls, C, Ts, F=None, method="tustin"):
+        """Discretize continuous python-control controllers (Tustin by default, as CSPS does)."""
+        import control
+
+        def disc(obj, name):
+            if obj is None or isinstance(obj, numbers.Real):
+                return obj
+            if not isinstance(obj, control.TransferFunction) or obj.dt not in (0, None):
+                raise TypeError(f"{name} must be a continuous control.TransferFunction")
+            return control.sample_system(obj, Ts, method=method)
+
+        return cls(disc(C, "C"), Ts=Ts, F=disc(F, "F"))
+
+    def reset(self):
+        self._C.reset()
+        if self._F is not None:
+            self._F.reset()
+
+    def compute(self, r, y):
+        rf = self._F.step(r) if self._F is not None else r
+        return self._C.step(rf - y)
+
+    def freqresp(self, w):
+        """Feedback part ``C(e^{jwTs})``, ``w`` in rad/s."""
+        return self._C.freqresp(w, self.Ts)
+
+    def unstable_poles(self):
+        """Number of poles of the feedback part outside the unit circle (for the Nyquist count)."""
+        a = np.asarray(self._C.a)
+        a = np.trim_zeros(a, "b")
+        return int(np.sum(np.abs(np.roots(a)) > 1 + 1e-9)) if a.size > 1 else 0

@@ -1,0 +1,262 @@
+"""Exact zero-order-hold discretization of plants with dead time.
+
+The discrete model follows the thesis's convention (eq. 2.27, without the
+noise term):
+
+    A(z^-1) y(k) = z^-d B(z^-1) u(k-1),
+
+    A(z^-1) = 1 + a_1 z^-1 + ... + a_na z^-na,
+    B(z^-1) = b_0 + b_1 z^-1 + ... + b_nb z^-nb,
+
+so the input-output transfer function is ``z^-(d+1) B(z^-1) / A(z^-1)``.
+
+The zero-order hold is exact also when the dead time ``L`` is not a multiple
+of the sampling period ``Ts``: writing ``L = m*Ts + theta`` with
+``0 <= theta < Ts``, the input seen by the plant switches from ``u(k-m-1)``
+to ``u(k-m)`` at ``t = k*Ts + theta``, and the fraction ``theta`` adds one
+coefficient to ``B`` (the modified z-transform). Then ``d = m`` for strictly
+proper plants.
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.signal import tf2ss
+
+from .plants import DelayedTF, as_delayed_tf
+
+__all__ = ["DiscreteModel", "c2d", "zoh_state_space"]
+
+# A delay within this many sampling periods of a multiple of Ts counts as a multiple,
+# so that 1.0 / 0.1 = 9.999999999999998 gives d = 10 rather than d = 9 plus a tiny fraction.
+_DELAY_SNAP = 1e-9
+
+
+def _check_ts(Ts):
+    if isinstance(Ts, bool) or not isinstance(Ts, numbers.Real) or not np.isfinite(Ts) or Ts <= 0:
+        raise ValueError(f"Ts (sampling period) must be a finite number > 0, got {Ts!r}")
+    return float(Ts)
+
+
+@dataclass(frozen=True, eq=False)
+class DiscreteModel:
+    """``A(z^-1) y(k) = z^-d B(z^-1) u(k-1)`` (thesis eq. 2.27).
+
+    Attributes
+    ----------
+    b : ndarray
+        Coefficients ``b_0, b_1, ...`` of ``B(z^-1)``.
+    a : ndarray
+        Coefficients ``1, a_1, a_2, ...`` of ``A(z^-1)`` (``a[0] == 1``).
+    d : int
+        Dead time in samples (``d >= 0``).
+    Ts : float
+        Sampling period in seconds.
+    """
+
+    b: np.ndarray
+    a: np.ndarray
+    d: int
+    Ts: float
+
+    def __post_init__(self):
+        b = np.atleast_1d(np.asarray(self.b, dtype=float))
+        a = np.atleast_1d(np.asarray(self.a, dtype=float))
+        if b.ndim != 1 or a.ndim != 1 or a.size == 0 or b.size == 0:
+            raise ValueError("b and a must be non-empty 1-D coefficient arrays in powers of z^-1")
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            raise ValueError("b and a must be finite")
+        if a[0] == 0:
+            raise ValueError("a[0] must be non-zero (it is normalised to 1)")
+        b, a = b / a[0], a / a[0]
+        if isinstance(self.d, bool) or not isinstance(self.d, numbers.Integral) or self.d < 0:
+            raise ValueError(f"d must be an integer >= 0 (samples), got {self.d!r}")
+        object.__setattr__(self, "b", b)
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "d", int(self.d))
+        object.__setattr__(self, "Ts", _check_ts(self.Ts))
+
+    # ---------------------------------------------------------------- views
+    @property
+    def num(self):
+        """Numerator of the whole transfer function in powers of z^-1 (delay included)."""
+        return np.concatenate([np.zeros(self.d + 1), self.b])
+
+    @property
+    def den(self):
+        """Denominator in powers of z^-1 (same as ``a``)."""
+        return self.a
+
+    def dcgain(self):
+        """Static gain ``B(1)/A(1)`` (``inf`` for an integrating model)."""
+        s = self.a.sum()
+        if abs(s) < 1e-12 * np.abs(self.a).sum():
+            return np.inf
+        return self.b.sum() / s
+
+    def freqresp(self, w):
+        """Frequency response at ``z = e^(j w Ts)``, ``w`` in rad/s."""
+        zi = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
+        return np.polyval(self.num[::-1], zi) / np.polyval(self.a[::-1], zi)
+
+    def step_response(self, n):
+        """The first ``n`` samples of the unit step response, y(0) ... y(n-1)."""
+        from scipy.signal import lfilter
+
+        return lfilter(self.num, self.a, np.ones(int(n)))
+
+    def to_tf(self):
+        """Discrete python-control ``TransferFunction`` in ``z`` (``dt = Ts``)."""
+        import control
+
+        num = self.num
+        # z^-(d+1) B(z^-1)/A(z^-1) -> multiply numerator and denominator by z^n
+        n = max(num.size, self.a.size)
+        num_z = np.concatenate([num, np.zeros(n - num.size)])
+        den_z = np.concatenate([self.a, np.zeros(n - self.a.size)])
+        num_z = np.trim_zeros(num_z, "f")
+        return control.tf(num_z, den_z, self.Ts)
+
+    @classmethod
+    def from_tf(cls, tf):
+        """Build from a discrete SISO python-control ``TransferFunction``.
+
+        The transfer function must be strictly proper in ``z`` (at least one
+        sample of delay), as the convention ``y(k) = z^-d B u(k-1)`` requires.
+        """
+        import control
+
+        if not isinstance(tf, control.TransferFunction):
+            raise TypeError(f"expected a control.TransferFunction, got {type(tf).__name__}")
+        if tf.ninputs != 1 or tf.noutputs != 1:
+            raise ValueError("only SISO transfer functions are supported")
+        if tf.dt in (0, None, True) or tf.dt is False:
+            raise ValueError(f"expected a discrete transfer function with a sampling period, got dt={tf.dt}")
+        num = np.trim_zeros(np.asarray(tf.num[0][0], dtype=float), "f")
+        den = np.trim_zeros(np.asarray(tf.den[0][0], dtype=float), "f")
+        rel = den.size - num.size
+        if num.size == 0:
+            raise ValueError("the transfer function is zero")
+        if rel < 1:
+            raise ValueError("the transfer function must be strictly proper in z (at least one sample of delay)")
+        # In z^-1: num(z)/den(z) = z^-rel * num_rev / den_rev with num, den read as z^-1 polynomials.
+        # (trailing zeros are zero coefficients of high powers of z^-1)
+        a = np.trim_zeros(den, "b")
+        b = np.trim_zeros(num, "b")
+        return cls(b=b, a=a, d=rel - 1, Ts=tf.dt)
+
+    def __repr__(self):
+        fmt = lambda x: "[" + ", ".join(f"{v:.6g}" for v in x) + "]"  # noqa: E731
+        return f"DiscreteModel(b={fmt(self.b)}, a={fmt(self.a)}, d={self.d}, Ts={self.Ts:g})"
+
+
+def zoh_state_space(plant, Ts):
+    """Matrices of the exact ZOH sampling of a plant with dead time.
+
+    Returns ``(Phi, Gamma0, Gamma1, C, D, m, theta)`` such that, with ``v(k) = u(k-m)``,
+
+        x(k+1) = Phi x(k) + Gamma0 v(k) + Gamma1 v(k-1)
+        y(k)   = C x(k) + D v(k)      if theta == 0
+        y(k)   = C x(k) + D v(k-1)    if theta > 0
+
+    where ``L = m*Ts + theta``. ``y(k)`` is the plant output at ``t = k*Ts``.
+    """
+    P = as_delayed_tf(plant)
+    Ts = _check_ts(Ts)
+    ratio = P.delay / Ts
+    m = int(np.floor(ratio + _DELAY_SNAP))
+    theta = P.delay - m * Ts
+    if theta < _DELAY_SNAP * Ts:
+        theta = 0.0
+    n = P.order
+    if n == 0:
+        Phi = np.zeros((0, 0))
+        G0 = np.zeros((0, 1))
+        G1 = np.zeros((0, 1))
+        C = np.zeros((1, 0))
+        D = float(P.num[-1] / P.den[-1])
+        return Phi, G0, G1, C, D, m, theta
+    A, B, C, D = tf2ss(P.num, P.den)
+    D = float(np.asarray(D).ravel()[0])
+
+    def hold(t):
+        """e^(A t) and int_0^t e^(A tau) dtau B, by one block exponential."""
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = A
+        M[:n, n:] = B
+        E = expm(M * t)
+        return E[:n, :n], E[:n, n:]
+
+    Phi, _ = hold(Ts)
+    E_late, G0 = hold(Ts - theta)
+    if theta > 0:
+        _, int_theta = hold(theta)
+        G1 = E_late @ int_theta
+    else:
+        G1 = np.zeros((n, 1))
+    return Phi, G0, G1, C, D, m, theta
+
+
+def c2d(plant, Ts):
+    """Exact zero-order-hold discretization of a plant with dead time.
+
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str
+        The continuous plant (a python-control transfer function has no delay;
+        a string is read by :func:`deadtime.parse_plant`).
+    Ts : float
+        Sampling period (seconds).
+
+    Returns
+    -------
+    DiscreteModel
+        ``A(z^-1) y(k) = z^-d B(z^-1) u(k-1)`` (thesis eq. 2.27).
+
+    Examples
+    --------
+    >>> from deadtime import ipdt
+    >>> G = c2d(ipdt(1.0, 1.0), 0.1)        # e^-s/s  ->  0.1 z^-10/(z - 1)
+    >>> G.d, G.b.round(12).tolist(), G.a.tolist()
+    (10, [0.1], [1.0, -1.0])
+    """
+    P = as_delayed_tf(plant)
+    Phi, G0, G1, C, D, m, theta = zoh_state_space(P, Ts)
+    n = P.order
+    a = np.poly(Phi) if n else np.ones(1)
+    a = np.real_if_close(a).astype(float)
+    # Markov parameters h_j of the map v -> y (v(k) = u(k-m)), j = 0 .. n+1.
+    h = np.zeros(n + 2)
+    if theta == 0:
+        h[0] = D
+    else:
+        h[1] += D
+    CPk = C.copy()  # C Phi^(j-1), starting at j = 1
+    prev = None     # C Phi^(j-2)
+    for j in range(1, n + 2):
+        if n:
+            h[j] += (CPk @ G0).item()
+            if prev is not None:
+                h[j] += (prev @ G1).item()
+            prev, CPk = CPk, CPk @ Phi
+    # Numerator N(z^-1) = A(z^-1) H(z^-1), exact up to degree n+1.
+    N = np.array([sum(a[i] * h[j - i] for i in range(min(j, n) + 1)) for j in range(n + 2)])
+    strictly_proper = P.is_strictly_proper
+    if theta == 0 and strictly_proper:
+        b, d = N[1:n + 1], m
+    elif theta > 0:
+        b, d = N[1:n + 2], m
+    else:  # biproper plant, delay a whole number of samples: N[0] = D
+        if m == 0:
+            raise ValueError(
+                "the plant has direct feedthrough and no dead time: its discrete model cannot be "
+                "written as y(k) = z^-d B(z^-1) u(k-1) (eq. 2.27); add at least one sample of delay"
+            )
+        b, d = N[0:n + 1], m - 1
+    if b.size == 0:  # static gain with fractional delay handled above; keep one coefficient
+        b = np.zeros(1)
+    return DiscreteModel(b=b, a=a, d=d, Ts=float(Ts))

@@ -1,0 +1,404 @@
+"""Performance and robustness indices (thesis section 2.4).
+
+- :func:`performance_index`: the IAE-based index J of eq. (2.75).
+- :func:`margins`: maximum sensitivity Ms (eq. 2.78), phase margin, gain
+  crossover and the delay margin DM = PM/wc (eq. 2.77), taken as the
+  minimum over *all* gain crossovers, for loops with an exact dead time.
+- :func:`robustness_index`: RI(w) = |1 + C P_n| / |C P_n| (eq. 2.76), and
+  :func:`uncertainty_bound`, the multiplicative error bound it is compared
+  with, built from gain, time-constant and dead-time errors.
+
+Conventions follow python-control: frequencies in rad/s, time in seconds,
+phase margin in degrees, gain margin as a ratio (not dB).
+
+The loop is ``L(jw) = C(jw) P(jw)`` when the controller is continuous. When
+it is discrete (a python-control TF with ``dt > 0``, or an object with
+``dt``/``Ts`` and ``freqresp``), the loop is the sampled one,
+``C(e^{jwTs}) P_d(e^{jwTs})`` with ``P_d`` the exact ZOH model of the plant,
+evaluated up to the Nyquist frequency ``pi/Ts``.
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from .plants import DelayedTF, as_delayed_tf
+
+__all__ = [
+    "performance_index",
+    "Margins",
+    "margins",
+    "loop_response",
+    "robustness_index",
+    "uncertainty_bound",
+    "plot_robustness",
+]
+
+
+# --------------------------------------------------------------------------- J
+def _iae(t, e, a, b):
+    """Integral of |e| over [a, b] for a sampled e, trapezoids on the linear interpolant."""
+    if b <= a:
+        return 0.0
+    inside = (t > a) & (t < b)
+    tt = np.concatenate([[a], t[inside], [b]])
+    ee = np.abs(np.interp(tt, t, e))
+    return float(np.trapezoid(ee, tt))
+
+
+def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L):
+    """IAE-based performance index J (eq. 2.75).
+
+    ``J = 1/2 [ int_{t_r+L}^{t_p} |r - y| dt + int_{t_p+2L}^{t_end} |r - y| dt ]``
+
+    The first integral measures the reference response from the earliest
+    instant a controller can affect it (``t_r + L``); the second the rejection
+    of a load disturbance applied at ``t_p`` (at the plant input: it shows at
+    ``t_p + L`` and the controller's reaction at ``t_p + 2L``). The infinite
+    upper limit of the thesis is the end of the simulation, so ``t_end``
+    should leave time for the output to settle.
+
+    Pass a :class:`~deadtime.SimResult` or the arrays ``t``, ``r``, ``y``.
+    """
+    if result is not None:
+        t, r, y = result.t, result.r, result.y
+    if t is None or r is None or y is None:
+        raise TypeError("pass a SimResult or all of t=, r=, y=")
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(r, dtype=float) - np.asarray(y, dtype=float)
+    if t.ndim != 1 or e.shape != t.shape or t.size < 2:
+        raise ValueError("t, r and y must be 1-D arrays of the same length (at least 2 samples)")
+    for name, v in (("t_r", t_r), ("t_p", t_p), ("L", L)):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
+            raise ValueError(f"{name} must be a finite number, got {v!r}")
+    if L < 0:
+        raise ValueError(f"L (dead time) must be >= 0, got {L}")
+    if not t_r <= t_p:
+        raise ValueError(f"t_r ({t_r}) must not come after t_p ({t_p})")
+    if t_p + 2 * L > t[-1]:
+        raise ValueError(f"the simulation ends at {t[-1]:g}, before t_p + 2L = {t_p + 2 * L:g}")
+    return 0.5 * (_iae(t, e, t_r + L, t_p) + _iae(t, e, t_p + 2 * L, t[-1]))
+
+
+# --------------------------------------------------------------------- loops
+def _controller_info(controller):
+    """(freqresp callable of w, dt, characteristic frequencies) for a controller-like object."""
+    try:
+        import control
+    except ImportError:  # pragma: no cover
+        control = None
+    if control is not None and isinstance(controller, control.TransferFunction):
+        if controller.ninputs != 1 or controller.noutputs != 1:
+            raise ValueError("the controller must be SISO")
+        dt = controller.dt
+        if dt is True:
+            raise ValueError("the controller is discrete with an unspecified sampling period (dt=True)")
+        dt = float(dt or 0.0)
+        num = np.asarray(controller.num[0][0], dtype=float)
+        den = np.asarray(controller.den[0][0], dtype=float)
+        poles = np.roots(den) if den.size > 1 else np.zeros(0)
+        if dt:
+            f = lambda w: np.polyval(num, np.exp(1j * w * dt)) / np.polyval(den, np.exp(1j * w * dt))  # noqa: E731
+            freqs = []
+            unstable = int(np.sum(np.abs(poles) > 1 + 1e-9))
+        else:
+            f = lambda w: np.polyval(num, 1j * w) / np.polyval(den, 1j * w)  # noqa: E731
+            roots = np.concatenate([np.roots(num) if num.size > 1 else [], poles])
+            freqs = [abs(z) for z in roots if abs(z) > 0]
+            unstable = int(np.sum(poles.real > 1e-9))
+        return f, dt, freqs, unstable
+    if isinstance(controller, numbers.Real) and not isinstance(controller, bool):
+        k = float(controller)
+        return (lambda w: np.full(np.shape(w), k, dtype=complex)), 0.0, [], 0
+    if isinstance(controller, DelayedTF):
+        freqs = [abs(z) for z in np.concatenate([controller.poles(), controller.zeros()]) if abs(z) > 0]
+        return controller.freqresp, 0.0, freqs, int(np.sum(controller.poles().real > 1e-9))
+    fr = getattr(controller, "freqresp", None)
+    if not callable(fr):
+        raise TypeError(
+            "controller must be a python-control TransferFunction, a number, or an object with freqresp(w)"
+        )
+    dt = getattr(controller, "dt", None)
+    if dt is None:
+        dt = getattr(controller, "Ts", 0.0)
+    dt = float(dt or 0.0)
+    unstable = getattr(controller, "unstable_poles", 0)
+    if callable(unstable):
+        unstable = unstable()
+    return (lambda w: np.asarray(fr(np.asarray(w, dtype=float)), dtype=complex)), dt, [], int(unstable)
+
+
+def loop_response(controller, plant, w):
+    """Open-loop frequency response ``L = C P`` at ``w`` (rad/s); see the module docstring."""
+    f, dt = _controller_info(controller)[:2]
+    w = np.asarray(w, dtype=float)
+    if dt:
+        from .discretize import c2d
+
+        Pd = c2d(plant, dt)
+        return f(w) * Pd.freqresp(w)
+    P = as_delayed_tf(plant)
+    return f(w) * P.freqresp(w)
+
+
+def _default_grid(controller, plant, points_per_decade=400):
+    """A log grid that covers the plant's and controller's dynamics (and the Nyquist frequency)."""
+    _, dt, cfreqs, _ = _controller_info(controller)
+    P = as_delayed_tf(plant)
+    freqs = [abs(z) for z in np.concatenate([P.poles(), P.zeros()]) if abs(z) > 1e-12]
+    freqs += list(cfreqs)
+    if P.delay > 0:
+        freqs.append(1.0 / P.delay)
+    if dt:
+        freqs.append(np.pi / dt)
+    if not freqs:
+        freqs = [1.0]
+    lo = min(freqs) * 1e-3
+    hi = np.pi / dt * (1 - 1e-9) if dt else max(freqs) * 1e3
+    if dt and lo >= hi:
+        lo = hi * 1e-6
+    n = int(np.ceil(np.log10(hi / lo) * points_per_decade)) + 1
+    return np.logspace(np.log10(lo), np.log10(hi), n)
+
+
+@dataclass
+class Margins:
+    """Robustness measures of a loop (see :func:`margins`)."""
+
+    Ms: float
+    w_Ms: float
+    DM: float
+    PM: float
+    wc: float
+    GM: float
+    wpc: float
+    crossovers: list = field(default_factory=list)
+    stable: bool | None = None
+
+    def __str__(self):
+        state = {True: "stable", False: "UNSTABLE", None: "stability unknown"}[self.stable]
+        return (f"{state}: Ms = {self.Ms:.3f} (at w = {self.w_Ms:.3g} rad/s), PM = {self.PM:.2f} deg at "
+                f"wc = {self.wc:.4g} rad/s, DM = {self.DM:.4g} s, GM = {self.GM:.3g}")
+
+
+def margins(controller, plant, w=None):
+    """Ms, delay margin, phase margin and gain margin of the loop ``C P``.
+
+    Parameters
+    ----------
+    controller : control.TransferFunction, number, or object with ``freqresp(w)``
+        Continuous (``dt`` = 0) or discrete (``dt`` or ``Ts`` > 0).
+    plant : DelayedTF, control.TransferFunction or str
+        Process model with its exact dead time.
+    w : array_like, optional
+        Frequency grid (rad/s); a log grid covering the loop's dynamics by
+        default. Extrema and crossovers are refined between grid points.
+
+    Returns
+    -------
+    Margins
+        ``Ms`` = max |1/(1 + L)| (eq. 2.78); for each gain crossover ``wc_i``
+        (|L| = 1) the phase margin ``PM_i`` (degrees, wrapped to (-180, 180]);
+        ``PM``, ``wc`` at the crossover that gives the smallest delay margin
+        ``DM = min_i PM_i[rad] / wc_i`` (eq. 2.77, seconds); ``GM`` is the
+        smallest ``1/|L|`` over phase crossovers (inf if none). All crossovers
+        are listed in ``crossovers`` as ``(wc, PM)`` pairs.
+    """
+    _, dt, _, c_unstable = _controller_info(controller)
+    grid = _default_grid(controller, plant) if w is None else np.sort(np.asarray(w, dtype=float))
+    if grid.ndim != 1 or grid.size < 3 or np.any(grid <= 0):
+        raise ValueError("w must be a 1-D array of at least 3 positive frequencies (rad/s)")
+    Lfun = lambda ww: loop_response(controller, plant, ww)  # noqa: E731
+    Lw = Lfun(grid)
+    if not np.all(np.isfinite(Lw)):
+        raise ValueError("the loop response is not finite on the frequency grid (a pole on the jw axis?)")
+
+    # Ms: grid maximum, refined on the neighbouring interval.
+    S = 1.0 / np.abs(1.0 + Lw)
+    i = int(np.argmax(S))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    w_Ms, Ms = grid[i], S[i]
+    if b > a:
+        res = minimize_scalar(lambda lw: -1.0 / abs(1.0 + Lfun(np.array([np.exp(lw)]))[0]),
+                              bounds=(np.log(a), np.log(b)), method="bounded", options={"xatol": 1e-10})
+        if -res.fun > Ms:
+            Ms, w_Ms = -res.fun, float(np.exp(res.x))
+
+    # Gain crossovers: sign changes of log|L|.
+    logmag = np.log(np.abs(Lw))
+    crossovers = []
+    for j in np.flatnonzero(np.sign(logmag[:-1]) != np.sign(logmag[1:])):
+        if logmag[j] == 0.0:
+            wc = grid[j]
+        else:
+            wc = brentq(lambda ww: np.log(abs(Lfun(np.array([ww]))[0])), grid[j], grid[j + 1], xtol=1e-14, rtol=1e-12)
+        phase = np.degrees(np.angle(Lfun(np.array([wc]))[0]))
+        pm = (phase + 360.0) % 360.0 - 180.0  # 180 + phase, wrapped to [-180, 180)
+        if pm == -180.0:
+            pm = 180.0
+        if not crossovers or abs(crossovers[-1][0] - wc) > 1e-9 * wc:
+            crossovers.append((float(wc), float(pm)))
+    if crossovers:
+        dms = [np.radians(pm) / wc for wc, pm in crossovers]
+        k = int(np.argmin(dms))
+        DM, (wc, PM) = float(dms[k]), crossovers[k]
+    else:
+        DM, wc, PM = np.inf, np.nan, np.inf
+
+    # Phase crossovers: L real and negative (imag changes sign with real part < 0).
+    im = Lw.imag
+    GM, wpc = np.inf, np.nan
+    for j in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
+        if Lw[j].real >= 0 and Lw[j + 1].real >= 0:
+            continue
+        try:
+            wp = brentq(lambda ww: Lfun(np.array([ww]))[0].imag, grid[j], grid[j + 1], xtol=1e-14, rtol=1e-12)
+        except ValueError:
+            continue
+        Lp = Lfun(np.array([wp]))[0]
+        if Lp.real < 0 and 1.0 / abs(Lp) < GM:
+            GM, wpc = 1.0 / abs(Lp), float(wp)
+    P = as_delayed_tf(plant)
+    open_loop_unstable = int(np.sum(P.poles().real > 1e-9)) + c_unstable
+    stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
+    return Margins(Ms=float(Ms), w_Ms=float(w_Ms), DM=DM, PM=float(PM), wc=float(wc), GM=float(GM),
+                   wpc=float(wpc), crossovers=crossovers, stable=stable)
+
+
+def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
+    """Closed-loop stability of ``1/(1 + L)`` by the Nyquist criterion, counted numerically.
+
+    The winding of ``1 + L`` is summed along ``w`` from the low end of the
+    grid to infinity (or to the Nyquist frequency), refining the grid until
+    no step turns the phase by more than 0.3 rad; the mirror half doubles it;
+    the small detour around the ``n`` integrators of the loop (their number
+    read from the low-frequency slope of ``|L|``) adds ``-n pi``. Then
+    ``Z = P + N`` closed-loop poles are unstable, with ``P`` the open-loop
+    ones. Returns None when the count is not conclusive.
+    """
+    w = grid.copy()
+    lo = w[0]
+    # integrators: slope of log|L| over one decade at the low end
+    Llo = np.abs(Lfun(np.array([lo * 1e-3, lo * 1e-2])))
+    n_int = int(np.round(-np.log10(Llo[1] / Llo[0])))
+    n_int = max(n_int, 0)
+    if n_int:
+        w = np.concatenate([np.logspace(np.log10(lo) - 3, np.log10(lo), 61)[:-1], w])
+    vals = 1.0 + Lfun(w)
+    for _ in range(8):
+        step = np.angle(vals[1:] / vals[:-1])
+        bad = np.flatnonzero(np.abs(step) > 0.3)
+        if bad.size == 0:
+            break
+        if w.size + 16 * bad.size > 400_000:
+            return None
+        extra = np.concatenate([np.linspace(w[i], w[i + 1], 18)[1:-1] for i in bad])
+        w = np.sort(np.concatenate([w, extra]))
+        vals = 1.0 + Lfun(w)
+    else:
+        return None
+    delta = float(np.sum(np.angle(vals[1:] / vals[:-1])))
+    if not dt:
+        tail = np.abs(vals[-1] - 1.0)
+        if tail >= 0.5:
+            return None  # |L| not small at the top of the grid: cannot close the contour
+        delta += -np.angle(vals[-1])  # from the last point to infinity, 1 + L stays near 1
+    total = 2.0 * delta - n_int * np.pi
+    Z = open_loop_unstable - total / (2.0 * np.pi)
+    Zr = round(Z)
+    if abs(Z - Zr) > 0.25:
+        return None
+    return Zr == 0
+
+
+# ------------------------------------------------------------------ RI, dP
+def robustness_index(controller, plant_n, w):
+    """RI(w) = |1 + C(jw) P_n(jw)| / |C(jw) P_n(jw)| (eq. 2.76).
+
+    The loop is robustly stable for a multiplicative uncertainty
+    ``P = P_n (1 + dP)`` with ``|dP(w)| <= dP_bar(w)`` when
+    ``RI(w) > dP_bar(w)`` at every frequency.
+    """
+    Lw = loop_response(controller, plant_n, w)
+    return np.abs(1.0 + Lw) / np.abs(Lw)
+
+
+def _scaled_time_constants(P, factor):
+    """The plant with every non-zero pole's time constant multiplied by ``factor``.
+
+    ``den = s^n0 prod(-p_i) prod(1 + s/(-p_i))`` becomes
+    ``s^n0 prod(-p_i) prod(1 + factor s/(-p_i))``: the static (or integrator)
+    gain is kept.
+    """
+    den = np.ones(1, dtype=complex)
+    scale = 1.0 + 0j
+    for p in P.poles():
+        if abs(p) < 1e-12:
+            den = np.polymul(den, [1.0, 0.0])
+        else:
+            den = np.polymul(den, [-factor / p, 1.0])
+            scale *= -p
+    den = np.real(den * scale)
+    return DelayedTF(P.num, den, P.delay)
+
+
+def uncertainty_bound(plant_n, w, gain=0.0, tau=0.0, delay=0.0, n_grid=11):
+    """Multiplicative uncertainty bound dP_bar(w) for parametric errors.
+
+    The real plant is taken to differ from ``plant_n`` by a relative gain
+    error in ``[-gain, gain]``, all its time constants (the non-zero poles)
+    scaled by a factor in ``[1 - tau, 1 + tau]``, and its dead time scaled
+    by ``[1 - delay, 1 + delay]`` (e.g. ``gain=0.02`` for 2 %).
+    ``dP_bar(w) = max |P(jw)/P_n(jw) - 1|`` over a grid of those errors
+    (``n_grid`` values per parameter, the interval ends included).
+    """
+    Pn = as_delayed_tf(plant_n)
+    w = np.asarray(w, dtype=float)
+    for name, v in (("gain", gain), ("tau", tau), ("delay", delay)):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (0 <= v < 1):
+            raise ValueError(f"{name} must be a relative error in [0, 1), got {v!r}")
+    if not isinstance(n_grid, numbers.Integral) or n_grid < 2:
+        raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
+    base = np.polyval(Pn.num, 1j * w) / np.polyval(Pn.den, 1j * w)
+    ks = np.linspace(-gain, gain, n_grid if gain else 1)
+    taus = np.linspace(-tau, tau, n_grid if tau else 1)
+    dls = np.linspace(-delay, delay, 2 * n_grid + 1 if delay else 1) * Pn.delay
+    out = np.zeros(w.shape)
+    for e_tau in taus:
+        Pt = _scaled_time_constants(Pn, 1.0 + e_tau) if e_tau else Pn
+        ratio = (np.polyval(Pt.num, 1j * w) / np.polyval(Pt.den, 1j * w)) / base
+        for k in ks:
+            for dl in dls:
+                out = np.maximum(out, np.abs((1.0 + k) * ratio * np.exp(-1j * w * dl) - 1.0))
+    return out
+
+
+def plot_robustness(controllers, plant_n, w=None, dP=None, ax=None, labels=None):
+    """Plot RI(w) of one or several controllers against the uncertainty bound ``dP`` (log-log).
+
+    ``controllers`` is one controller or a list; ``dP`` an array over ``w``
+    (e.g. from :func:`uncertainty_bound`). Returns the axes.
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.5, 4))
+    if not isinstance(controllers, (list, tuple)):
+        controllers = [controllers]
+    if labels is None:
+        labels = [f"controller {i + 1}" if len(controllers) > 1 else "RI" for i in range(len(controllers))]
+    if w is None:
+        w = _default_grid(controllers[0], plant_n, points_per_decade=100)
+    for C, lab in zip(controllers, labels):
+        ax.loglog(w, robustness_index(C, plant_n, w), label=f"$R_I$ {lab}" if lab != "RI" else "$R_I(\\omega)$")
+    if dP is not None:
+        ax.loglog(w, dP, "k--", label=r"$\overline{\delta P}(\omega)$")
+    ax.set_xlabel("frequency (rad/s)")
+    ax.set_ylabel("magnitude")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax

@@ -1,0 +1,281 @@
+"""Continuous plants with an exact dead time.
+
+A :class:`DelayedTF` is a rational transfer function times ``exp(-delay*s)``:
+
+    P(s) = num(s) / den(s) * e^(-L s)
+
+with ``num`` and ``den`` in descending powers of ``s`` (the convention of
+python-control and numpy) and the dead time ``L`` in seconds (or in whatever
+time unit the model uses; the course keeps one unit per example).
+
+The three first-order models of the thesis (section 2.1.3) have constructors:
+:func:`fopdt`, :func:`ipdt` and :func:`ufopdt`.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["DelayedTF", "fopdt", "ipdt", "ufopdt", "as_delayed_tf"]
+
+
+def _as_poly(coeffs, name):
+    """Return a 1-D float array of polynomial coefficients with leading zeros removed."""
+    if isinstance(coeffs, numbers.Number):
+        coeffs = [coeffs]
+    try:
+        arr = np.atleast_1d(np.asarray(coeffs, dtype=float))
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a sequence of real numbers, got {coeffs!r}") from exc
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional (descending powers of s), got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError(f"{name} must have at least one coefficient")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} has a non-finite coefficient: {arr.tolist()}")
+    nz = np.flatnonzero(arr)
+    if nz.size == 0:
+        return np.zeros(1)
+    return arr[nz[0]:].copy()
+
+
+def _check_delay(delay):
+    if isinstance(delay, bool) or not isinstance(delay, numbers.Real):
+        raise TypeError(f"delay must be a real number of seconds, got {delay!r}")
+    delay = float(delay)
+    if not np.isfinite(delay) or delay < 0:
+        raise ValueError(f"delay must be finite and >= 0 (seconds), got {delay}")
+    return delay
+
+
+class DelayedTF:
+    """A continuous SISO transfer function with an exact input dead time.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Numerator and denominator coefficients in descending powers of ``s``.
+    delay : float, optional
+        Dead time ``L >= 0`` in seconds.
+
+    The model must be proper (``deg num <= deg den``) and non-zero. The
+    denominator is scaled so that its leading coefficient is 1.
+
+    Examples
+    --------
+    >>> P = DelayedTF([1.0], [1.0, 1.0], delay=2.0)   # e^(-2s)/(s+1)
+    >>> round(abs(P.freqresp(1.0)), 6)
+    0.707107
+    """
+
+    __array_priority__ = 100  # so that numpy scalars defer to our __rmul__
+
+    def __init__(self, num, den, delay=0.0):
+        num = _as_poly(num, "num")
+        den = _as_poly(den, "den")
+        if not np.any(den):
+            raise ValueError("den must not be the zero polynomial")
+        if not np.any(num):
+            raise ValueError("num is zero: the plant would have no effect on the output")
+        if num.size > den.size:
+            raise ValueError(
+                f"the transfer function is improper (numerator degree {num.size - 1} > "
+                f"denominator degree {den.size - 1}); a physical plant must be proper"
+            )
+        lead = den[0]
+        self.num = num / lead
+        self.den = den / lead
+        if not (np.any(self.num) and np.all(np.isfinite(self.num)) and np.all(np.isfinite(self.den))):
+            raise ValueError("the coefficients over- or underflow when the denominator is made monic; rescale them")
+        self.delay = _check_delay(delay)
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def order(self):
+        """Degree of the denominator."""
+        return self.den.size - 1
+
+    @property
+    def is_strictly_proper(self):
+        return self.num.size < self.den.size
+
+    def poles(self):
+        """Poles of the rational part (roots of ``den``)."""
+        return np.roots(self.den) if self.order else np.zeros(0)
+
+    def zeros(self):
+        """Zeros of the rational part (roots of ``num``)."""
+        return np.roots(self.num) if self.num.size > 1 else np.zeros(0)
+
+    def dcgain(self):
+        """Static gain P(0); ``inf`` for plants with an integrator."""
+        d0 = self.den[-1]
+        n0 = self.num[-1]
+        if d0 == 0:
+            return np.inf if n0 != 0 else np.nan
+        return n0 / d0
+
+    def __call__(self, s):
+        """Evaluate P(s) at complex ``s`` (scalar or array), delay included."""
+        s = np.asarray(s, dtype=complex)
+        return np.polyval(self.num, s) / np.polyval(self.den, s) * np.exp(-self.delay * s)
+
+    def freqresp(self, w):
+        """Frequency response P(jw) at angular frequencies ``w`` (rad/s), exact delay."""
+        w = np.asarray(w, dtype=float)
+        return self(1j * w)
+
+    # ------------------------------------------------------------ conversions
+    def to_tf(self, pade=None):
+        """Rational part as a python-control ``TransferFunction``.
+
+        The delay is dropped unless ``pade`` is an integer order, in which case
+        it is replaced by a Padé approximation of that order (``control.pade``).
+        """
+        import control
+
+        tf = control.tf(self.num, self.den)
+        if pade is not None and self.delay > 0:
+            nd, dd = control.pade(self.delay, int(pade))
+            tf = tf * control.tf(nd, dd)
+        return tf
+
+    @classmethod
+    def from_tf(cls, tf, delay=0.0):
+        """Build from a continuous SISO python-control ``TransferFunction``.
+
+        python-control has no exact delay, so it is given separately. If ``tf``
+        is already a :class:`DelayedTF` its delay is kept and ``delay`` is added.
+        """
+        if isinstance(tf, DelayedTF):
+            return cls(tf.num, tf.den, tf.delay + _check_delay(delay))
+        try:
+            import control
+        except ImportError:  # pragma: no cover - control is a hard dependency
+            control = None
+        if control is None or not isinstance(tf, control.TransferFunction):
+            raise TypeError(f"expected a control.TransferFunction or DelayedTF, got {type(tf).__name__}")
+        if tf.ninputs != 1 or tf.noutputs != 1:
+            raise ValueError("only SISO transfer functions are supported")
+        if tf.dt not in (0, None):
+            raise ValueError(f"expected a continuous-time transfer function (dt=0), got dt={tf.dt}")
+        num = np.asarray(tf.num[0][0], dtype=float)
+        den = np.asarray(tf.den[0][0], dtype=float)
+        return cls(num, den, delay)
+
+    # ------------------------------------------------------------- algebra
+    def __mul__(self, other):
+        other = as_delayed_tf(other, allow_scalar=True)
+        return DelayedTF(np.polymul(self.num, other.num), np.polymul(self.den, other.den),
+                         self.delay + other.delay)
+
+    __rmul__ = __mul__
+
+    def __neg__(self):
+        return DelayedTF(-self.num, self.den, self.delay)
+
+    def __eq__(self, other):
+        if not isinstance(other, DelayedTF):
+            return NotImplemented
+        return (self.num.shape == other.num.shape and self.den.shape == other.den.shape
+                and np.allclose(self.num, other.num, rtol=1e-12, atol=1e-14)
+                and np.allclose(self.den, other.den, rtol=1e-12, atol=1e-14)
+                and abs(self.delay - other.delay) <= 1e-12 * max(1.0, self.delay))
+
+    __hash__ = None
+
+    # ------------------------------------------------------------ display
+    def __repr__(self):
+        return f"DelayedTF(num={self.num.tolist()}, den={self.den.tolist()}, delay={self.delay:g})"
+
+    def __str__(self):
+        num = _poly_str(self.num)
+        den = _poly_str(self.den)
+        delay = f" * exp(-{self.delay:.12g}*s)" if self.delay else ""
+        wrap = lambda p, txt: f"({txt})" if np.count_nonzero(p) > 1 or txt.startswith("-") else txt  # noqa: E731
+        if den == "1":
+            return f"{num}{delay}"
+        return f"{wrap(self.num, num)}/{wrap(self.den, den)}{delay}"
+
+
+def _poly_str(p):
+    """Plain-text polynomial in s, in the syntax :func:`parse_plant` reads back."""
+    n = p.size - 1
+    terms = []
+    for i, c in enumerate(p):
+        if c == 0:
+            continue
+        k = n - i
+        mag = abs(c)
+        coef = f"{mag:.12g}"
+        if k == 0:
+            body = coef
+        else:
+            power = "s" if k == 1 else f"s^{k}"
+            body = power if mag == 1 else f"{coef}*{power}"
+        sign = "-" if c < 0 else "+"
+        terms.append((sign, body))
+    if not terms:
+        return "0"
+    first_sign, first = terms[0]
+    out = ("-" if first_sign == "-" else "") + first
+    for sign, body in terms[1:]:
+        out += f" {sign} {body}"
+    return out
+
+
+def as_delayed_tf(obj, allow_scalar=False):
+    """Coerce ``obj`` to a :class:`DelayedTF`.
+
+    Accepts a :class:`DelayedTF`, a continuous python-control
+    ``TransferFunction`` (no delay), a plant string such as
+    ``"1/(s+1)*exp(-2*s)"`` (see :func:`deadtime.parse_plant`) and, with
+    ``allow_scalar``, a real number (a static gain).
+    """
+    if isinstance(obj, DelayedTF):
+        return obj
+    if isinstance(obj, str):
+        from .parse import parse_plant
+
+        return parse_plant(obj)
+    if allow_scalar and isinstance(obj, numbers.Real) and not isinstance(obj, bool):
+        return DelayedTF([float(obj)], [1.0])
+    try:
+        import control
+
+        if isinstance(obj, control.TransferFunction):
+            return DelayedTF.from_tf(obj)
+    except ImportError:  # pragma: no cover
+        pass
+    raise TypeError(
+        f"expected a DelayedTF, a control.TransferFunction or a plant string, got {type(obj).__name__}"
+    )
+
+
+def _positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _nonzero(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value == 0:
+        raise ValueError(f"{name} must be a finite non-zero number, got {value!r}")
+    return float(value)
+
+
+def fopdt(K, tau, L):
+    """First-order plus dead time: ``K e^(-L s) / (tau s + 1)``."""
+    return DelayedTF([_nonzero("K", K)], [_positive("tau", tau), 1.0], L)
+
+
+def ipdt(K, L):
+    """Integrating plus dead time: ``K e^(-L s) / s``."""
+    return DelayedTF([_nonzero("K", K)], [1.0, 0.0], L)
+
+
+def ufopdt(K, tau, L):
+    """Unstable first-order plus dead time: ``K e^(-L s) / (tau s - 1)``."""
+    return DelayedTF([_nonzero("K", K)], [_positive("tau", tau), -1.0], L)

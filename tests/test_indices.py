@@ -1,0 +1,196 @@
+"""J, Ms, DM, PM, RI against closed forms and brute force."""
+
+import control
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import deadtime as dt
+
+
+# ------------------------------------------------------------------ margins
+@given(st.floats(1.2, 8.0), st.floats(0.3, 5.0), st.floats(0.05, 2.0))
+@settings(max_examples=40, deadline=None)
+def test_p_control_of_fopdt_closed_form(Kc, tau, L):
+    m = dt.margins(Kc, dt.fopdt(1.0, tau, L))
+    wc = np.sqrt(Kc**2 - 1) / tau
+    pm = 180 - np.degrees(wc * L + np.arctan(tau * wc))
+    pm = (pm + 180) % 360 - 180
+    assert m.wc == pytest.approx(wc, rel=1e-8)
+    assert m.PM == pytest.approx(pm, abs=1e-6)
+    assert m.DM == pytest.approx(np.radians(pm) / wc, rel=1e-6, abs=1e-9)
+    assert len(m.crossovers) == 1
+
+
+@given(st.floats(0.2, 3.0), st.floats(0.5, 10.0), st.floats(0.5, 2.0), st.floats(0.05, 2.0))
+@settings(max_examples=40, deadline=None)
+def test_pi_control_of_ipdt_closed_form(Kp, Ti, K, L):
+    C = control.tf([Kp * Ti, Kp], [Ti, 0.0])
+    m = dt.margins(C, dt.ipdt(K, L))
+    g = Kp * K
+    x = (g**2 * Ti**2 + np.sqrt(g**4 * Ti**4 + 4 * Ti**2 * g**2)) / (2 * Ti**2)  # wc^2
+    wc = np.sqrt(x)
+    pm = np.degrees(np.arctan(Ti * wc) - wc * L)
+    pm = (pm + 180) % 360 - 180
+    assert m.wc == pytest.approx(wc, rel=1e-8)
+    assert m.PM == pytest.approx(pm, abs=1e-6)
+    assert m.DM == pytest.approx(np.radians(pm) / wc, rel=1e-6, abs=1e-9)
+
+
+def test_several_gain_crossovers():
+    # a lightly damped resonance lifts |L| above 1 on a band: two crossovers
+    z, wn, K, L = 0.05, 1.0, 0.8, 0.1
+    P = dt.DelayedTF([wn**2], [1, 2 * z * wn, wn**2], L)
+    m = dt.margins(K, P)
+    xs = np.sort(np.sqrt(np.roots([1, 4 * z * z - 2, 1 - K * K]).real))
+    assert [wc for wc, _ in m.crossovers] == pytest.approx(list(xs * wn), rel=1e-8)
+    pms = []
+    for x in xs:
+        ph = -np.degrees(np.arctan2(2 * z * x, 1 - x * x)) - np.degrees(x * wn * L)
+        pms.append((ph + 360) % 360 - 180)
+    assert [pm for _, pm in m.crossovers] == pytest.approx(pms, abs=1e-6)
+    dms = [np.radians(pm) / (x * wn) for pm, x in zip(pms, xs)]
+    assert m.DM == pytest.approx(min(dms), rel=1e-6)
+
+
+def test_ms_against_brute_force():
+    C = control.tf([2.0, 1.0], [1.0, 0.0])
+    P = dt.fopdt(1.0, 1.5, 0.6)
+    m = dt.margins(C, P)
+    w = np.linspace(1e-3, 20, 2_000_001)
+    S = 1 / np.abs(1 + C(1j * w) * P.freqresp(w))
+    assert m.Ms == pytest.approx(S.max(), rel=1e-7)
+    assert m.w_Ms == pytest.approx(w[np.argmax(S)], rel=1e-4)
+
+
+def test_discrete_loop_agrees_with_python_control():
+    Ts = 0.1
+    P = dt.fopdt(1.0, 2.0, 0.7)
+    Cd = control.sample_system(control.tf([2.4, 1.2], [2.0, 0.0]), Ts, method="tustin")
+    m = dt.margins(Cd, P)
+    gm, pm, _, wpc, wc, _ = control.stability_margins(Cd * dt.c2d(P, Ts).to_tf(), returnall=False)
+    assert m.PM == pytest.approx(pm, abs=1e-5)
+    assert m.wc == pytest.approx(wc, rel=1e-6)
+    assert m.GM == pytest.approx(gm, rel=1e-6)
+    assert m.wpc == pytest.approx(wpc, rel=1e-6)
+    # the LinearController gives the same loop as the TF it wraps
+    m2 = dt.margins(dt.LinearController(Cd), P)
+    assert m2.PM == pytest.approx(m.PM, abs=1e-9) and m2.Ms == pytest.approx(m.Ms, rel=1e-9)
+
+
+def test_gain_margin_of_p_control_with_delay():
+    # K e^{-Ls}: phase crossover at w = pi/L, GM = 1/K
+    m = dt.margins(0.5, dt.DelayedTF([1.0], [1.0], 1.0), w=np.logspace(-2, 1.2, 5000))
+    assert m.GM == pytest.approx(2.0, rel=1e-9)
+    assert m.wpc == pytest.approx(np.pi, rel=1e-9)
+
+
+def test_objects_with_freqresp():
+    class Gain:
+        def freqresp(self, w):
+            return np.full(np.shape(w), 3.0, dtype=complex)
+
+    a = dt.margins(Gain(), dt.fopdt(1, 2, 0.5))
+    b = dt.margins(3.0, dt.fopdt(1, 2, 0.5))
+    assert a.DM == pytest.approx(b.DM) and a.Ms == pytest.approx(b.Ms)
+
+
+def test_margins_bad_input():
+    with pytest.raises(TypeError, match="freqresp"):
+        dt.margins("abc", dt.fopdt(1, 1, 1))
+    with pytest.raises(ValueError, match="w must"):
+        dt.margins(1.0, dt.fopdt(1, 1, 1), w=[1.0, -1.0, 2.0])
+
+
+# ----------------------------------------------------------------- RI, dP
+def test_robustness_index_is_inverse_complementary_sensitivity():
+    C = control.tf([1.0, 0.5], [1.0, 0.0])
+    P = dt.fopdt(1, 1, 1)
+    w = np.logspace(-2, 1, 50)
+    Lw = C(1j * w) * P.freqresp(w)
+    np.testing.assert_allclose(dt.robustness_index(C, P, w), 1 / np.abs(Lw / (1 + Lw)), rtol=1e-12)
+
+
+def test_uncertainty_bound_special_cases():
+    P = dt.fopdt(2.0, 3.0, 4.0)
+    w = np.logspace(-3, 0, 40)
+    np.testing.assert_allclose(dt.uncertainty_bound(P, w, gain=0.1), 0.1, rtol=1e-12)
+    # delay only: max over |dL| <= 0.05*4 of |e^{-jw dL} - 1| = 2 sin(w dLmax / 2) while w dLmax <= pi
+    np.testing.assert_allclose(dt.uncertainty_bound(P, w, delay=0.05), 2 * np.sin(w * 0.2 / 2), rtol=1e-12)
+    # time constant only: |(3js+1)/(3(1+e)js+1) - 1| is largest at the interval ends
+    tau_b = dt.uncertainty_bound(P, w, tau=0.1)
+    ends = [np.abs((3j * w + 1) / (3 * f * 1j * w + 1) - 1) for f in (0.9, 1.1)]
+    np.testing.assert_allclose(tau_b, np.maximum(*ends), rtol=1e-9)
+    with pytest.raises(ValueError, match="gain"):
+        dt.uncertainty_bound(P, w, gain=-0.1)
+
+
+def test_plot_robustness_returns_axes():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    P = dt.fopdt(1, 1, 1)
+    w = np.logspace(-2, 1, 30)
+    ax = dt.plot_robustness([0.5, 1.0], P, w=w, dP=dt.uncertainty_bound(P, w, delay=0.1), labels=["a", "b"])
+    assert len(ax.lines) == 3
+
+
+# ----------------------------------------------------------------------- J
+def test_performance_index_closed_form():
+    t = np.linspace(0, 100, 1001)
+    r = np.where(t >= 1, 1.0, 0.0)
+    y = np.zeros_like(t)
+    J = dt.performance_index(t=t, r=r, y=y, t_r=1.0, t_p=50.0, L=2.0)
+    assert J == pytest.approx(0.5 * ((50 - 3) + (100 - 54)), rel=1e-12)
+
+
+def test_performance_index_of_a_simulation():
+    # with an ideal tracker y = r(t - L) the reference part is zero
+    t = np.arange(0, 60.01, 0.01)
+    r = np.ones_like(t)
+    # the disturbance at t_p = 30 shows at t_p + L = 32; J counts it from t_p + 2L = 34
+    y = np.where(t >= 2.0, 1.0, 0.0) + np.where(t >= 32, 0.2 * np.exp(-(t - 32)), 0.0)
+    J = dt.performance_index(t=t, r=r, y=y, t_r=0.0, t_p=30.0, L=2.0)
+    assert J == pytest.approx(0.5 * 0.2 * (np.exp(-2) - np.exp(-28)), rel=1e-4)
+
+
+def test_performance_index_checks():
+    t = np.linspace(0, 10, 101)
+    with pytest.raises(ValueError, match="before t_p"):
+        dt.performance_index(t=t, r=t, y=t, t_r=0, t_p=9, L=1)
+    with pytest.raises(TypeError):
+        dt.performance_index(t_r=0, t_p=1, L=0)
+
+
+# ------------------------------------------------------ Nyquist stability
+def test_stability_limits_in_closed_form():
+    # P control of e^{-s}/(s+1): critical gain sqrt(1 + w^2) where atan(w) + w = pi (w = 2.0288)
+    assert dt.margins(2.25, dt.fopdt(1, 1, 1)).stable is True
+    assert dt.margins(2.28, dt.fopdt(1, 1, 1)).stable is False
+    # P control of K e^{-Ls}/s: stable iff K L < pi/2
+    assert dt.margins(1.55, dt.ipdt(1, 1)).stable is True
+    assert dt.margins(1.59, dt.ipdt(1, 1)).stable is False
+    # P control of e^{-0.4s}/(s-1): needs K > 1, and K below sqrt(1+w^2) where atan(w) = 0.4 w
+    assert dt.margins(0.95, dt.ufopdt(1, 1, 0.4)).stable is False
+    assert dt.margins(2.0, dt.ufopdt(1, 1, 0.4)).stable is True
+    assert dt.margins(3.5, dt.ufopdt(1, 1, 0.4)).stable is False
+
+
+def _pade_closed_loop_max_real(C, P, order=12):
+    nd, dd = control.pade(P.delay, order)
+    Lr = C * control.tf(P.num, P.den) * control.tf(nd, dd)
+    return np.max(control.poles(control.feedback(Lr, 1)).real)
+
+
+@given(st.floats(0.1, 6.0), st.floats(0.3, 6.0), st.floats(0.3, 4.0), st.floats(0.1, 2.0),
+       st.sampled_from(["stable", "integrating", "unstable"]))
+@settings(max_examples=60, deadline=None)
+def test_stability_agrees_with_pade_closed_loop_poles(Kp, Ti, tau, L, kind):
+    from hypothesis import assume
+
+    P = {"stable": dt.fopdt(1.0, tau, L), "integrating": dt.ipdt(1.0 / tau, L),
+         "unstable": dt.ufopdt(1.0, tau, min(L, 0.5 * tau))}[kind]
+    C = control.tf([Kp * Ti, Kp], [Ti, 0.0])
+    worst = _pade_closed_loop_max_real(C, P)
+    assume(abs(worst) > 0.02)  # keep away from the stability boundary, where Pade is not decisive
+    assert dt.margins(C, P).stable == (worst < 0)
