@@ -1,0 +1,81 @@
+"""Graded exercises of the deadtime course.
+
+Inside a notebook (see :mod:`deadtime.grading.checks`)::
+
+    from deadtime import grading
+    grading.check("ex1-phase", points=2,
+                  test=lambda: grading.expect_close(phase_lag, 57.2958, rtol=1e-3, name="phase_lag"))
+    grading.summary()
+
+For instructors (see :mod:`deadtime.grading.generate`, :mod:`deadtime.grading.grade`
+and :mod:`deadtime.grading.cli`)::
+
+    deadtime-exercises generate          # exercises/solutions/*.ipynb -> exercises/*.ipynb
+    deadtime-exercises generate --check  # CI: are the student versions up to date?
+    deadtime-exercises grade submissions/ --out scores.csv
+
+Conventions, in short: exercises are written once, with solutions, in
+``exercises/solutions/<name>.ipynb``; ``### BEGIN SOLUTION`` / ``### END
+SOLUTION`` regions become ``# YOUR CODE HERE`` (plus the ``### STUB: <code>``
+lines that follow them, or ``pass``); cells tagged ``hidden`` (hidden checks)
+or ``solution-only`` are left out of the student version; the grader puts the
+source's check cells back before executing a submission.
+
+The notebook-side API (``check``, ``expect_*``, ``summary``, ``results``,
+``reset``) is imported eagerly and needs only numpy; the instructor
+functions (``make_student_notebook``, ``generate_student_versions``,
+``grade_submissions``) are imported on first use (they need nbformat and
+nbclient).
+"""
+
+from __future__ import annotations
+
+from .checks import (
+    CheckResult,
+    check,
+    expect_array,
+    expect_close,
+    expect_type,
+    reset,
+    results,
+    summary,
+)
+
+__all__ = [
+    "CheckResult",
+    "check",
+    "expect_close",
+    "expect_type",
+    "expect_array",
+    "summary",
+    "results",
+    "reset",
+    "make_student_notebook",
+    "generate_student_versions",
+    "grade_submissions",
+    "SolutionMarkerError",
+]
+
+_LAZY = {
+    "make_student_notebook": "generate",
+    "generate_student_versions": "generate",
+    "strip_solutions": "generate",
+    "SolutionMarkerError": "generate",
+    "grade_submissions": "grade",
+    "grade_notebook": "grade",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        module = importlib.import_module(f".{_LAZY[name]}", __name__)
+        value = getattr(module, name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

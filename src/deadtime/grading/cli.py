@@ -1,0 +1,109 @@
+"""Instructor commands: ``deadtime-exercises`` (or ``python -m deadtime.grading``).
+
+::
+
+    deadtime-exercises generate [--solutions exercises/solutions] [--out exercises] [--force] [--check] [NAMES...]
+    deadtime-exercises grade SUBMISSIONS [--solutions exercises/solutions] [--out scores.csv]
+                             [--timeout 120] [--executed DIR] [--kernel python3]
+
+Exit codes: 0 success; 1 ``generate`` reported a problem (an error, or with
+``--check`` a student version that is missing, out of date or modified) or
+``grade`` could not start (no submissions/solutions folder); 2 usage error.
+Note that skipping a modified student version is only a warning (exit 0).
+See :mod:`deadtime.grading.generate` and :mod:`deadtime.grading.grade` for
+the conventions and the output formats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["main", "build_parser"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``deadtime-exercises``."""
+    parser = argparse.ArgumentParser(
+        prog="deadtime-exercises",
+        description="Generate the student versions of the deadtime exercises and grade submissions.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    gen = sub.add_parser(
+        "generate",
+        help="write exercises/<name>.ipynb (student version) from exercises/solutions/<name>.ipynb",
+        description=(
+            "Generate the student versions of the exercise notebooks: solution regions "
+            "(### BEGIN SOLUTION ... ### END SOLUTION) become '# YOUR CODE HERE' plus their "
+            "'### STUB:' lines, cells tagged 'hidden' or 'solution-only' are removed, outputs are "
+            "cleared. Student versions that were modified since they were generated are skipped "
+            "unless --force is given."
+        ),
+    )
+    gen.add_argument("names", nargs="*", metavar="NAMES",
+                     help="exercises to generate (e.g. 01_phase or 01_phase.ipynb); default: all sources")
+    gen.add_argument("--solutions", default="exercises/solutions",
+                     help="folder of the source notebooks, with solutions (default: %(default)s)")
+    gen.add_argument("--out", default="exercises",
+                     help="folder of the student versions (default: %(default)s)")
+    gen.add_argument("--force", action="store_true",
+                     help="overwrite student versions even if they were modified since they were generated")
+    gen.add_argument("--check", action="store_true",
+                     help="write nothing; exit with code 1 if a student version is missing, "
+                          "out of date with its source, or modified (for CI)")
+
+    grd = sub.add_parser(
+        "grade",
+        help="execute submitted notebooks with the source's checks and write a CSV of scores",
+        description=(
+            "Grade submissions: SUBMISSIONS holds one folder per student (SUBMISSIONS/alice/01_x.ipynb); "
+            "a notebook at the top level is graded with the student name taken from its file name. "
+            "Check cells are replaced by the source's version and the hidden checks appended before "
+            "the notebook is executed in a temporary copy of the student's folder."
+        ),
+    )
+    grd.add_argument("submissions", metavar="SUBMISSIONS", help="folder of the submissions")
+    grd.add_argument("--solutions", default="exercises/solutions",
+                     help="folder of the source notebooks, with solutions and hidden checks (default: %(default)s)")
+    grd.add_argument("--out", default="scores.csv", help="CSV file to write (default: %(default)s)")
+    grd.add_argument("--timeout", type=float, default=120,
+                     help="time limit per cell, in seconds; a notebook exceeding it gets 0 points "
+                          "(default: %(default)s)")
+    grd.add_argument("--kernel", default="python3", help="Jupyter kernel to use (default: %(default)s)")
+    grd.add_argument("--executed", metavar="DIR", default=None,
+                     help="also save the executed notebooks as DIR/<student>/<notebook>")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``deadtime-exercises`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    args = build_parser().parse_args(argv)
+    if args.command == "generate":
+        from .generate import generate_student_versions
+
+        report = generate_student_versions(
+            args.solutions, args.out, args.names or None, force=args.force, check=args.check
+        )
+        if not report:
+            print(f"no source notebooks in {args.solutions}", file=sys.stderr)
+            return 1
+        return 1 if any(r.problem for r in report) else 0
+
+    if args.command == "grade":
+        from .grade import grade_submissions
+
+        try:
+            grade_submissions(
+                args.submissions, args.solutions, args.out,
+                timeout=args.timeout, kernel_name=args.kernel, executed=args.executed,
+            )
+        except FileNotFoundError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        return 0
+    return 2  # pragma: no cover - argparse enforces the choices
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

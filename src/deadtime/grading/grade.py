@@ -1,0 +1,540 @@
+"""Grade submitted exercise notebooks by executing them with their source's checks.
+
+::
+
+    deadtime-exercises grade submissions/ --solutions exercises/solutions --out scores.csv
+
+Submissions
+-----------
+``SUBMISSIONS`` is a folder with one subfolder per student holding that
+student's notebooks (``submissions/alice/01_x.ipynb``; nested folders are
+searched too, ``.ipynb_checkpoints`` and other dot-folders are ignored).  A
+notebook at the top level (``submissions/bob.ipynb``... or
+``submissions/01_x.ipynb``) is graded with the student name taken from its
+file stem.  Each notebook is matched to ``<solutions>/<file name>``; a
+notebook with an unknown name gets a ``TOTAL`` row with 0/0 points and a
+message, nothing crashes.  The submissions are never modified.
+
+How a notebook is graded
+------------------------
+1. The *check cells* of the source are the code cells tagged ``hidden`` or
+   calling ``grading.check(`` (:func:`deadtime.grading.generate.is_check_cell`).
+   Every cell of the submission whose id is that of a visible check cell is
+   replaced by the source's version (editing a check cell, e.g. to claim more
+   points, changes nothing); visible check cells whose id is not in the
+   submission are appended; then the hidden cells are appended; then a
+   final cell printing one line ``__DEADTIME_RESULTS__ <json list of
+   CheckResult.to_dict()>``.  A cell ``from deadtime import grading`` is put
+   first, in case the student deleted the import.
+2. The student's folder is copied to a temporary directory, and the notebook
+   executed there (the kernel's working directory) with nbclient:
+   ``allow_errors=True`` (an error in one cell does not stop the others),
+   kernel ``python3``, ``timeout`` seconds per cell, ``MPLBACKEND=Agg``
+   unless set, and the folder holding the ``deadtime`` package prepended to
+   ``PYTHONPATH``.
+3. The results line is parsed.  Points come from the *source*: the exercise
+   names and points of literal ``check("name", points, ...)`` calls in the
+   source's check cells (:func:`deadtime.grading.generate.find_checks`) are
+   authoritative -- a passed check gets the source's points, checks that the
+   student added are ignored, and a check of the source that did not run
+   gets a row with 0 points (``did not run: its cell raised NameError: ...``).
+4. A notebook that cannot be executed at all (unreadable / invalid JSON,
+   kernel death, a cell running longer than ``timeout``, no results line)
+   gets a single ``TOTAL`` row with 0 points and the reason.
+
+Output
+------
+CSV columns ``student,notebook,exercise,points,max_points,passed,message``:
+one row per check and one row with exercise ``TOTAL`` per notebook (message
+``"2 of 3 checks passed"`` or the reason of a failure).  Points are written
+as ``2`` or ``0.5``, ``passed`` as ``True``/``False``.  Rows are sorted by
+student, then notebook; checks keep the source's order.
+
+Standard output gets a short summary per student::
+
+    alice: 5/5 points
+      01_x.ipynb: 5/5 points
+    bob: 0/5 points
+      01_x.ipynb: 0/5 points (0 of 2 checks passed)
+
+and ``wrote scores.csv (6 rows)``; progress lines (``grading alice/01_x.ipynb``)
+go to stderr.
+
+Caveat: checks run in the student's kernel, so a determined student can still
+cheat (e.g. by monkeypatching ``deadtime.grading``); the grader only makes the
+obvious tampering ineffective.  Keep the executed notebooks
+(``--executed DIR``) to look at surprising scores.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import dataclasses
+import json
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+import nbformat
+
+from .checks import _fmt_num
+from .generate import (
+    TAG_HIDDEN,
+    TAG_SOLUTION_ONLY,
+    _source,
+    cell_tags,
+    find_checks,
+    has_solution_markers,
+    is_check_cell,
+    read_notebook,
+)
+
+__all__ = [
+    "RESULTS_MARKER",
+    "CSV_COLUMNS",
+    "ScoreRow",
+    "GradingPlan",
+    "build_grading_notebook",
+    "find_submissions",
+    "grade_notebook",
+    "grade_submissions",
+    "write_csv",
+]
+
+RESULTS_MARKER = "__DEADTIME_RESULTS__"
+CSV_COLUMNS = ("student", "notebook", "exercise", "points", "max_points", "passed", "message")
+_MAX_MESSAGE = 500
+
+_SETUP_SOURCE = "from deadtime import grading"
+_RESULTS_SOURCE = (
+    "import json as _deadtime_json\n"
+    "import deadtime.grading.checks as _deadtime_checks\n"
+    f"print({RESULTS_MARKER!r} + ' ' + _deadtime_json.dumps("
+    "[_r.to_dict() for _r in _deadtime_checks.results()]))"
+)
+
+
+@dataclasses.dataclass
+class ScoreRow:
+    """One row of the scores CSV."""
+
+    student: str
+    notebook: str
+    exercise: str
+    points: float
+    max_points: float
+    passed: bool
+    message: str = ""
+
+    def as_csv(self) -> list[str]:
+        return [
+            self.student,
+            self.notebook,
+            self.exercise,
+            _fmt_num(self.points),
+            _fmt_num(self.max_points),
+            str(bool(self.passed)),
+            self.message,
+        ]
+
+
+@dataclasses.dataclass
+class GradingPlan:
+    """What the source says about its checks (from :func:`build_grading_notebook`).
+
+    ``expected`` maps exercise name -> points (source order); ``complete`` is
+    False if some check call could not be read statically (then results for
+    other names are accepted too); ``cell_of`` maps exercise name -> id of
+    the cell (in the grading notebook) that runs it.
+    """
+
+    expected: dict[str, float]
+    complete: bool
+    cell_of: dict[str, str]
+
+    @property
+    def max_points(self) -> float:
+        return sum(self.expected.values())
+
+
+def _code_cell(source: str, cell_id: str):
+    cell = nbformat.v4.new_code_cell(source)
+    cell["id"] = cell_id
+    return cell
+
+
+def _fresh_copy(cell):
+    new = copy.deepcopy(cell)
+    new["outputs"] = []
+    new["execution_count"] = None
+    new.setdefault("metadata", nbformat.NotebookNode()).pop("execution", None)
+    return new
+
+
+def build_grading_notebook(submission, source) -> tuple[nbformat.NotebookNode, GradingPlan]:
+    """Return the notebook to execute for ``submission`` (not modified) and the :class:`GradingPlan`.
+
+    Raises ValueError if a check cell of the source contains a solution region.
+    """
+    nb = copy.deepcopy(submission)
+    for cell in nb.cells:
+        if cell.get("cell_type") == "code":
+            cell["outputs"] = []
+            cell["execution_count"] = None
+    used_ids = {c.get("id") for c in nb.cells}
+
+    def unique_id(wanted: str) -> str:
+        cid, n = wanted, 1
+        while cid in used_ids:
+            n += 1
+            cid = f"{wanted}-grader{n}"
+        used_ids.add(cid)
+        return cid
+
+    expected: dict[str, float] = {}
+    cell_of: dict[str, str] = {}
+    complete = True
+    appended_visible, appended_hidden = [], []
+    for index, cell in enumerate(source.cells):
+        if TAG_SOLUTION_ONLY in cell_tags(cell) or not is_check_cell(cell):
+            continue
+        src = _source(cell)
+        if has_solution_markers(src):
+            raise ValueError(
+                f"cell {index + 1} (id {cell.get('id')!r}) of the source is a check cell with a solution region"
+            )
+        found, ok = find_checks(src)
+        complete = complete and ok
+        hidden = TAG_HIDDEN in cell_tags(cell)
+        cid = cell.get("id")
+        if not hidden and cid and any(c.get("id") == cid for c in nb.cells):
+            for i, sub_cell in enumerate(nb.cells):
+                if sub_cell.get("id") == cid:
+                    nb.cells[i] = _fresh_copy(cell)
+            graded_id = cid
+        else:
+            new = _fresh_copy(cell)
+            new["id"] = unique_id(cid or f"deadtime-check-{index}")
+            (appended_hidden if hidden else appended_visible).append(new)
+            graded_id = new["id"]
+        for exercise, points in found:
+            expected.setdefault(exercise, points)
+            cell_of.setdefault(exercise, graded_id)
+
+    nb.cells.insert(0, _code_cell(_SETUP_SOURCE, unique_id("deadtime-grader-setup")))
+    nb.cells.extend(appended_visible)
+    nb.cells.extend(appended_hidden)
+    nb.cells.append(_code_cell(_RESULTS_SOURCE, unique_id("deadtime-grader-results")))
+    return nb, GradingPlan(expected, complete, cell_of)
+
+
+# --------------------------------------------------------------------------
+# execution
+# --------------------------------------------------------------------------
+
+
+def _kernel_env() -> dict[str, str]:
+    env = os.environ.copy()
+    import deadtime
+
+    root = str(Path(deadtime.__file__).resolve().parent.parent)
+    parts = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if root not in parts:
+        env["PYTHONPATH"] = os.pathsep.join([root, *parts])
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def _first_line(cell) -> str:
+    for line in _source(cell).split("\n"):
+        if line.strip():
+            return line.strip()[:60]
+    return ""
+
+
+def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str) -> str | None:
+    """Execute ``nb`` in place; return None, or the reason why it could not be executed."""
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellTimeoutError, DeadKernelError
+
+    client = NotebookClient(
+        nb,
+        timeout=int(timeout) if timeout and timeout > 0 else None,
+        kernel_name=kernel_name,
+        allow_errors=True,
+        record_timing=False,
+        startup_timeout=120,
+        resources={"metadata": {"path": str(workdir)}},
+    )
+    try:
+        client.execute(env=_kernel_env())
+    except CellTimeoutError:
+        started = [c for c in nb.cells if c.get("cell_type") == "code" and c.get("execution_count")]
+        which = f" (the cell starting with {_first_line(started[-1])!r})" if started else ""
+        return f"timed out: a cell ran longer than the {_fmt_num(timeout)} s limit{which}"
+    except DeadKernelError:
+        return "the kernel died (out of memory, or the notebook ended the Python process?)"
+    except Exception as exc:  # noqa: BLE001 - one broken notebook must not stop the grading
+        return f"could not execute the notebook: {type(exc).__name__}: {exc}"
+    return None
+
+
+def _parse_results(nb) -> list[dict] | None:
+    last = nb.cells[-1]
+    text = "".join(
+        o.get("text", "") for o in last.get("outputs", []) if o.get("output_type") == "stream" and o.get("name") == "stdout"
+    )
+    for line in reversed(text.splitlines()):
+        if line.startswith(RESULTS_MARKER + " "):
+            try:
+                data = json.loads(line[len(RESULTS_MARKER) + 1 :])
+            except ValueError:
+                return None
+            return data if isinstance(data, list) else None
+    return None
+
+
+def _cell_error(nb, cell_id: str | None) -> str | None:
+    for cell in nb.cells:
+        if cell.get("id") == cell_id:
+            for out in cell.get("outputs", []):
+                if out.get("output_type") == "error":
+                    return f"{out.get('ename', 'Error')}: {out.get('evalue', '')}".rstrip(": ")
+    return None
+
+
+def _short(msg: str) -> str:
+    msg = " ".join(str(msg).split())
+    return msg if len(msg) <= _MAX_MESSAGE else msg[: _MAX_MESSAGE - 3] + "..."
+
+
+def _rows_from_results(student, notebook, results, plan: GradingPlan, executed) -> list[ScoreRow]:
+    rows: dict[str, ScoreRow] = {}
+    ignored = []
+    for r in results:
+        try:
+            exercise = str(r["exercise"])
+            passed = r.get("passed") is True
+            claimed = float(r.get("max_points", 0))
+            message = str(r.get("message", ""))
+        except (TypeError, ValueError, KeyError, AttributeError):
+            continue
+        if exercise in plan.expected:
+            max_points = plan.expected[exercise]
+        elif plan.complete:
+            ignored.append(exercise)
+            continue
+        else:
+            max_points = claimed
+        rows[exercise] = ScoreRow(
+            student, notebook, exercise, max_points if passed else 0, max_points, passed, _short(message)
+        )
+    ordered = []
+    for exercise, max_points in plan.expected.items():
+        if exercise in rows:
+            ordered.append(rows.pop(exercise))
+        else:
+            err = _cell_error(executed, plan.cell_of.get(exercise))
+            msg = f"did not run: its cell raised {err}" if err else "did not run"
+            ordered.append(ScoreRow(student, notebook, exercise, 0, max_points, False, _short(msg)))
+    ordered.extend(rows.values())
+    n_passed = sum(r.passed for r in ordered)
+    total_msg = f"{n_passed} of {len(ordered)} checks passed"
+    if ignored:
+        total_msg += "; ignored checks that are not in the source: " + ", ".join(sorted(set(ignored)))
+    ordered.append(
+        ScoreRow(
+            student,
+            notebook,
+            "TOTAL",
+            sum(r.points for r in ordered),
+            sum(r.max_points for r in ordered),
+            bool(ordered) and n_passed == len(ordered),
+            _short(total_msg),
+        )
+    )
+    return ordered
+
+
+def grade_notebook(
+    path: str | os.PathLike,
+    source_path: str | os.PathLike,
+    *,
+    student: str,
+    notebook: str | None = None,
+    base_dir: str | os.PathLike | None = None,
+    timeout: float | None = 120,
+    kernel_name: str = "python3",
+    executed_path: str | os.PathLike | None = None,
+) -> list[ScoreRow]:
+    """Grade one submitted notebook against its source; return its CSV rows (the last is TOTAL).
+
+    ``base_dir`` is the folder copied to the temporary working directory
+    (default: nothing but the notebook itself is copied); the kernel runs in
+    the copy of the notebook's folder.  ``executed_path``: where to save the
+    executed grading notebook (optional).
+    """
+    path = Path(path)
+    notebook = notebook or path.name
+    try:
+        source = read_notebook(source_path)
+    except Exception as exc:  # noqa: BLE001
+        return [ScoreRow(student, notebook, "TOTAL", 0, 0, False, _short(f"cannot read the source {source_path}: {exc}"))]
+
+    def fatal(reason: str, max_points: float = 0) -> list[ScoreRow]:
+        return [ScoreRow(student, notebook, "TOTAL", 0, max_points, False, _short(reason))]
+
+    # max points known before execution, for the rows of notebooks that cannot run
+    static_max = 0.0
+    for cell in source.cells:
+        if is_check_cell(cell) and TAG_SOLUTION_ONLY not in cell_tags(cell):
+            static_max += sum(p for _, p in find_checks(_source(cell))[0])
+    try:
+        submission = nbformat.read(os.fspath(path), as_version=4)
+    except Exception as exc:  # noqa: BLE001 - invalid JSON, not a notebook...
+        kind = "not valid JSON" if isinstance(exc, ValueError) else type(exc).__name__
+        return fatal(f"could not read the notebook ({kind}): {exc}", static_max)
+    try:
+        nb, plan = build_grading_notebook(submission, source)
+    except Exception as exc:  # noqa: BLE001
+        return fatal(f"cannot grade: {exc}", static_max)
+
+    with tempfile.TemporaryDirectory(prefix="deadtime-grade-") as tmp:
+        work = Path(tmp) / "work"
+        if base_dir is not None:
+            base_dir = Path(base_dir)
+            shutil.copytree(base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+            workdir = work / path.resolve().parent.relative_to(base_dir.resolve())
+        else:
+            work.mkdir()
+            shutil.copy2(path, work / path.name)
+            workdir = work
+        reason = _execute(nb, workdir, timeout, kernel_name)
+
+    if executed_path is not None:
+        executed_path = Path(executed_path)
+        executed_path.parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(nb, os.fspath(executed_path))
+    if reason:
+        return fatal(reason, plan.max_points)
+    results = _parse_results(nb)
+    if results is None:
+        err = _cell_error(nb, nb.cells[-1].get("id"))
+        return fatal("no results: the grading cell " + (f"raised {err}" if err else "printed nothing"), plan.max_points)
+    return _rows_from_results(student, notebook, results, plan, nb)
+
+
+# --------------------------------------------------------------------------
+# a whole folder
+# --------------------------------------------------------------------------
+
+
+def _ignored(name: str) -> bool:
+    return name.startswith(".") or name == "__MACOSX"
+
+
+def find_submissions(root: str | os.PathLike) -> Iterator[tuple[str, str, Path, Path | None]]:
+    """Yield ``(student, notebook, path, base_dir)`` for every notebook under ``root``.
+
+    ``notebook`` is the path relative to the student's folder (POSIX);
+    ``base_dir`` is the student's folder, or None for a top-level notebook.
+    """
+    root = Path(root)
+    for entry in sorted(root.iterdir()):
+        if _ignored(entry.name):
+            continue
+        if entry.is_dir():
+            for nb_path in sorted(entry.rglob("*.ipynb")):
+                rel = nb_path.relative_to(entry)
+                if any(_ignored(part) for part in rel.parts) or not nb_path.is_file():
+                    continue
+                yield entry.name, rel.as_posix(), nb_path, entry
+        elif entry.is_file() and entry.suffix == ".ipynb":
+            yield entry.stem, entry.name, entry, None
+
+
+def write_csv(rows: list[ScoreRow], out: str | os.PathLike) -> None:
+    """Write ``rows`` to ``out`` with the header :data:`CSV_COLUMNS`."""
+    out = Path(out)
+    if out.parent != Path("."):
+        out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(CSV_COLUMNS)
+        writer.writerows(r.as_csv() for r in rows)
+
+
+def _print_summary(rows: list[ScoreRow]) -> None:
+    totals = [r for r in rows if r.exercise == "TOTAL"]
+    students: dict[str, list[ScoreRow]] = {}
+    for r in totals:
+        students.setdefault(r.student, []).append(r)
+    for student, nbs in students.items():
+        got = sum(r.points for r in nbs)
+        of = sum(r.max_points for r in nbs)
+        print(f"{student}: {_fmt_num(got)}/{_fmt_num(of)} points")
+        for r in nbs:
+            extra = "" if r.passed else f" ({r.message})"
+            print(f"  {r.notebook}: {_fmt_num(r.points)}/{_fmt_num(r.max_points)} points{extra}")
+
+
+def grade_submissions(
+    submissions: str | os.PathLike,
+    solutions: str | os.PathLike = "exercises/solutions",
+    out: str | os.PathLike | None = "scores.csv",
+    *,
+    timeout: float | None = 120,
+    kernel_name: str = "python3",
+    executed: str | os.PathLike | None = None,
+    verbose: bool = True,
+) -> list[ScoreRow]:
+    """Grade every notebook in ``submissions``; write the CSV ``out`` (unless None); return the rows.
+
+    ``timeout`` is the limit per cell, in seconds.  ``executed``: a folder
+    where the executed notebooks are saved as ``<student>/<notebook>``.
+    See the module docstring for the details.
+    """
+    submissions, solutions = Path(submissions), Path(solutions)
+    if not submissions.is_dir():
+        raise FileNotFoundError(f"no submissions folder {submissions}")
+    sources = {p.name: p for p in sorted(solutions.glob("*.ipynb")) if p.is_file()}
+    if not sources:
+        raise FileNotFoundError(f"no source notebooks (*.ipynb) in {solutions}")
+
+    rows: list[ScoreRow] = []
+    for student, notebook, path, base_dir in find_submissions(submissions):
+        source = sources.get(path.name)
+        if source is None:
+            rows.append(
+                ScoreRow(
+                    student, notebook, "TOTAL", 0, 0, False,
+                    _short(f"no exercise named {path.name} in {solutions} (known: {', '.join(sources)})"),
+                )
+            )
+            continue
+        if verbose:
+            print(f"grading {student}/{notebook}", file=sys.stderr, flush=True)
+        rows.extend(
+            grade_notebook(
+                path,
+                source,
+                student=student,
+                notebook=notebook,
+                base_dir=base_dir,
+                timeout=timeout,
+                kernel_name=kernel_name,
+                executed_path=(Path(executed) / student / notebook) if executed else None,
+            )
+        )
+    rows.sort(key=lambda r: (r.student, r.notebook))  # stable: keeps the checks' order
+    if out is not None:
+        write_csv(rows, out)
+    if verbose:
+        _print_summary(rows)
+        if out is not None:
+            print(f"wrote {out} ({len(rows)} rows)")
+    return rows

@@ -1,0 +1,621 @@
+"""Tests of deadtime.grading: checks, student-version generation, grading of submissions."""
+
+from __future__ import annotations
+
+import csv
+import json
+import linecache
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+
+from deadtime import grading
+from deadtime.grading import cli
+from deadtime.grading.generate import (
+    SolutionMarkerError,
+    content_sha256,
+    generate_student_versions,
+    is_check_cell,
+    make_student_notebook,
+    read_notebook,
+    strip_solutions,
+)
+from deadtime.grading.grade import build_grading_notebook, grade_submissions
+
+NAME = "01_demo"
+
+EX1_SOLUTION = """\
+def double(x):
+    ### BEGIN SOLUTION
+    return 2 * x
+    ### END SOLUTION
+    ### STUB: return None"""
+
+EX2_SOLUTION = """\
+### BEGIN SOLUTION
+gain = 3.0
+### END SOLUTION"""
+
+CHECK_EX1 = 'grading.check("ex1-double", points=2, test=lambda: grading.expect_close(double(1.5), 3.0, name="double(1.5)"))'
+CHECK_EX2 = 'grading.check("ex2-gain", points=3, test=lambda: grading.expect_close(gain, 3.0, name="gain"))'
+
+
+def _cell(kind, source, cell_id, tags=None):
+    cell = nbformat.v4.new_code_cell(source) if kind == "code" else nbformat.v4.new_markdown_cell(source)
+    cell["id"] = cell_id
+    if tags:
+        cell["metadata"]["tags"] = list(tags)
+    return cell
+
+
+def make_source():
+    """A tiny solution notebook: 2 solution regions, a visible and a hidden check, a solution-only cell."""
+    nb = nbformat.v4.new_notebook()
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    ex1 = _cell("code", EX1_SOLUTION, "ex1-code")
+    ex1["execution_count"] = 3
+    ex1["outputs"] = [nbformat.v4.new_output("stream", name="stdout", text="some output\n")]
+    nb.cells = [
+        _cell("markdown", "# Demo exercise", "intro"),
+        _cell("code", "from deadtime import grading", "setup"),
+        ex1,
+        _cell("code", EX2_SOLUTION, "ex2-code"),
+        _cell("code", CHECK_EX1, "check-ex1", tags=["nbval-check-output"]),
+        _cell("markdown", "Explanation: SECRET_EXPLANATION", "explain", tags=["solution-only"]),
+        _cell("code", CHECK_EX2, "hidden-ex2", tags=["hidden"]),
+        _cell("code", "grading.summary()", "summary"),
+    ]
+    return nb
+
+
+@pytest.fixture(autouse=True)
+def _clean_registry():
+    grading.reset()
+    yield
+    grading.reset()
+
+
+@pytest.fixture
+def course(tmp_path):
+    """exercises/solutions/01_demo.ipynb in tmp_path; returns (solutions_dir, out_dir)."""
+    sol = tmp_path / "exercises" / "solutions"
+    sol.mkdir(parents=True)
+    nbformat.write(make_source(), sol / f"{NAME}.ipynb")
+    return sol, tmp_path / "exercises"
+
+
+def student_code(src: str) -> dict:
+    """Execute ``src`` as a notebook cell would be (no pytest assert rewriting, source in linecache)."""
+    filename = f"<cell-{abs(hash(src))}>"
+    linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
+    ns: dict = {}
+    exec(compile(src, filename, "exec"), ns)
+    return ns
+
+
+def by_id(nb):
+    return {c["id"]: c for c in nb.cells}
+
+
+# --------------------------------------------------------------------------
+# student version
+# --------------------------------------------------------------------------
+
+
+def test_strip_solutions_stub_and_indentation():
+    assert strip_solutions(EX1_SOLUTION) == "def double(x):\n    # YOUR CODE HERE\n    return None"
+    assert strip_solutions(EX2_SOLUTION) == "# YOUR CODE HERE\npass"
+    nested = "for i in range(3):\n    if i:\n        ### BEGIN SOLUTION\n        y = i\n        ### END SOLUTION\nz = 1"
+    assert strip_solutions(nested) == "for i in range(3):\n    if i:\n        # YOUR CODE HERE\n        pass\nz = 1"
+
+
+def test_strip_solutions_several_regions_and_multiline_stubs():
+    src = (
+        "### BEGIN SOLUTION\na = 1\n### END SOLUTION\n### STUB: a = None\n"
+        "def g():\n    ### BEGIN SOLUTION\n    return 1\n    ### END SOLUTION\n"
+        "    ### STUB: x = None\n    ### STUB: if x:\n    ### STUB:     return x\n"
+    )
+    out = strip_solutions(src)
+    assert out == (
+        "# YOUR CODE HERE\na = None\n"
+        "def g():\n    # YOUR CODE HERE\n    x = None\n    if x:\n        return x\n"
+    )
+    compile(out, "<student>", "exec")
+
+
+@pytest.mark.parametrize(
+    "src, what",
+    [
+        ("### BEGIN SOLUTION\nx = 1", "without a matching '### END SOLUTION'"),
+        ("x = 1\n### END SOLUTION", "without a matching '### BEGIN SOLUTION'"),
+        ("### BEGIN SOLUTION\n### BEGIN SOLUTION\n### END SOLUTION", "cannot be nested"),
+        ("### BEGIN SOLUTION\n### STUB: x = 1\n### END SOLUTION", "inside a solution region"),
+        ("## BEGIN SOLUTION\nx = 1\n## END SOLUTION", "malformed marker"),
+    ],
+)
+def test_unbalanced_markers_name_notebook_and_cell(src, what):
+    nb = make_source()
+    nb.cells[3]["source"] = src
+    with pytest.raises(SolutionMarkerError) as info:
+        make_student_notebook(nb, source_name="exercises/solutions/01_demo.ipynb")
+    msg = str(info.value)
+    assert "exercises/solutions/01_demo.ipynb" in msg and "cell 4" in msg and "'ex2-code'" in msg
+    assert what in msg
+
+
+def test_check_cell_with_solution_region_is_an_error():
+    nb = make_source()
+    nb.cells[4]["source"] = CHECK_EX1 + "\n### BEGIN SOLUTION\nx = 1\n### END SOLUTION"
+    with pytest.raises(SolutionMarkerError, match="check cell"):
+        make_student_notebook(nb)
+
+
+def test_student_version_content():
+    source = make_source()
+    before = json.dumps(source, sort_keys=True)
+    student = make_student_notebook(source, source_name=f"{NAME}.ipynb")
+    assert json.dumps(source, sort_keys=True) == before  # the source is not modified
+
+    cells = by_id(student)
+    assert list(cells) == ["intro", "setup", "ex1-code", "ex2-code", "check-ex1", "summary"]  # ids kept
+    text = json.dumps(student)
+    for secret in ("2 * x", "gain = 3.0", "SOLUTION", "SECRET_EXPLANATION", "ex2-gain", "some output"):
+        assert secret not in text
+    assert cells["ex1-code"]["source"] == "def double(x):\n    # YOUR CODE HERE\n    return None"
+    assert cells["ex2-code"]["source"] == "# YOUR CODE HERE\npass"
+    assert cells["check-ex1"]["source"] == CHECK_EX1
+    assert "tags" not in cells["check-ex1"]["metadata"]  # nbval-check-output removed
+    for cell in student.cells:
+        if cell["cell_type"] == "code":
+            assert cell["outputs"] == [] and cell["execution_count"] is None
+    meta = student.metadata["deadtime"]
+    assert meta["generated_from"] == f"solutions/{NAME}.ipynb"
+    assert meta["student_sha256"] == content_sha256(student)
+    assert len(meta["source_sha256"]) == 64
+    nbformat.validate(student)
+
+
+def test_source_without_cell_ids_gets_deterministic_ids(tmp_path):
+    old = {
+        "nbformat": 4, "nbformat_minor": 4, "metadata": {},
+        "cells": [
+            {"cell_type": "code", "metadata": {}, "source": EX2_SOLUTION, "outputs": [], "execution_count": None},
+            {"cell_type": "code", "metadata": {}, "source": CHECK_EX2, "outputs": [], "execution_count": None},
+        ],
+    }
+    path = tmp_path / "old.ipynb"
+    path.write_text(json.dumps(old))
+    first, second = read_notebook(path), read_notebook(path)
+    assert [c["id"] for c in first.cells] == [c["id"] for c in second.cells] == ["cell-0", "cell-1"]
+    student = make_student_notebook(first, source_name="old.ipynb")
+    nbformat.validate(student)
+    assert [c["id"] for c in student.cells] == ["cell-0", "cell-1"]
+
+
+def test_lazy_instructor_api():
+    assert grading.make_student_notebook is make_student_notebook
+    assert grading.grade_submissions is grade_submissions
+    assert grading.generate_student_versions is generate_student_versions
+
+
+def test_is_check_cell():
+    nb = make_source()
+    flags = {c["id"]: is_check_cell(c) for c in nb.cells}
+    assert flags == {
+        "intro": False, "setup": False, "ex1-code": False, "ex2-code": False,
+        "check-ex1": True, "explain": False, "hidden-ex2": True, "summary": False,
+    }
+
+
+# --------------------------------------------------------------------------
+# regeneration
+# --------------------------------------------------------------------------
+
+
+def test_generate_creates_then_leaves_unchanged(course, capsys):
+    sol, out = course
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out)]) == 0
+    target = out / f"{NAME}.ipynb"
+    assert target.is_file()
+    assert f"created {target}" in capsys.readouterr().out
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 0
+    assert f"ok {target}" in capsys.readouterr().out
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), NAME]) == 0
+    assert f"unchanged {target}" in capsys.readouterr().out
+
+
+def test_regeneration_skips_modified_student_file(course, capsys):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    target = out / f"{NAME}.ipynb"
+    nb = nbformat.read(target, as_version=4)
+    nb.cells[2]["source"] = "def double(x):\n    return x + x"  # the student works on it
+    nbformat.write(nb, target)
+    modified = target.read_text()
+
+    src = nbformat.read(sol / f"{NAME}.ipynb", as_version=4)
+    src.cells[0]["source"] = "# Demo exercise, version 2"
+    nbformat.write(src, sol / f"{NAME}.ipynb")
+
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"skipped {target}: modified since it was generated (use --force to overwrite)" in err
+    assert target.read_text() == modified
+
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 1
+    assert f"modified {target}" in capsys.readouterr().err
+
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--force"]) == 0
+    assert f"overwrote {target}" in capsys.readouterr().out
+    regenerated = nbformat.read(target, as_version=4)
+    assert regenerated.cells[0]["source"] == "# Demo exercise, version 2"
+    assert regenerated.cells[2]["source"].endswith("return None")
+
+
+def test_file_without_metadata_counts_as_modified(course):
+    sol, out = course
+    target = out / f"{NAME}.ipynb"
+    nbformat.write(nbformat.v4.new_notebook(), target)
+    (res,) = generate_student_versions(sol, out, verbose=False)
+    assert res.status == "skipped"
+
+
+def test_regeneration_overwrites_unmodified_and_check_detects_out_of_date(course, capsys):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    target = out / f"{NAME}.ipynb"
+    # executing the student version (outputs, counts) does not count as a modification
+    nb = nbformat.read(target, as_version=4)
+    nb.cells[1]["execution_count"] = 1
+    nb.cells[1]["outputs"] = [nbformat.v4.new_output("stream", name="stdout", text="hi\n")]
+    nbformat.write(nb, target)
+
+    src = nbformat.read(sol / f"{NAME}.ipynb", as_version=4)
+    src.cells[2]["source"] = EX1_SOLUTION.replace("return 2 * x", "return x * 2")  # solution only
+    nbformat.write(src, sol / f"{NAME}.ipynb")
+    before = target.read_text()
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 1
+    assert f"out-of-date {target}: the source changed since it was generated" in capsys.readouterr().err
+    assert target.read_text() == before  # --check writes nothing
+
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out)]) == 0
+    assert f"updated {target}" in capsys.readouterr().out
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 0
+
+    (out / "solutions" / "02_new.ipynb").write_text(nbformat.writes(make_source()))
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 1
+    assert f"missing {out / '02_new.ipynb'}" in capsys.readouterr().err
+
+
+def test_generate_reports_marker_errors(course, capsys):
+    sol, out = course
+    src = nbformat.read(sol / f"{NAME}.ipynb", as_version=4)
+    src.cells[3]["source"] = "### BEGIN SOLUTION\ngain = 3.0"
+    nbformat.write(src, sol / f"{NAME}.ipynb")
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"error {sol / (NAME + '.ipynb')}" in err and "cell 4" in err
+    assert not (out / f"{NAME}.ipynb").exists()
+
+
+def test_module_help_runs():
+    proc = subprocess.run(
+        [sys.executable, "-m", "deadtime.grading", "grade", "--help"], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 0 and "--timeout" in proc.stdout
+
+
+# --------------------------------------------------------------------------
+# checks
+# --------------------------------------------------------------------------
+
+
+def test_check_passes(capsys):
+    res = grading.check("ex1-phase", points=2, test=lambda: grading.expect_close(57.3, 57.2958, rtol=1e-3))
+    assert capsys.readouterr().out == "[ex1-phase] passed: 2/2 points\n"
+    assert (res.exercise, res.points, res.max_points, res.passed, res.message) == ("ex1-phase", 2, 2, True, "")
+
+
+def test_check_failures(capsys):
+    # defined outside this module so that pytest does not rewrite the asserts
+    ns = student_code(
+        "def wrong():\n"
+        "    r = 1.0\n"
+        "    assert abs(r - 2.0) < 1e-6, f'my_function(1.0) returned {r:.4g}, expected 2'\n"
+        "def bare():\n"
+        "    assert 1 + 1 == 3\n"
+    )
+    wrong, bare = ns["wrong"], ns["bare"]
+
+    def not_implemented():
+        raise NotImplementedError("write me")
+
+    cases = [
+        (wrong, "my_function(1.0) returned 1, expected 2"),
+        (bare, "assertion failed: assert 1 + 1 == 3"),
+        (lambda: undefined_name, "raised NameError: name 'undefined_name' is not defined"),  # noqa: F821
+        (lambda: 1 / 0, "raised ZeroDivisionError: division by zero"),
+        (not_implemented, "raised NotImplementedError: write me"),
+        (lambda: sys.exit(3), "raised SystemExit: 3"),
+        (lambda: grading.expect_close(None, 57.3, name="phase_lag"),
+         "`phase_lag` is still None: replace None with your answer"),
+        (lambda: grading.expect_close("57", 57.3, name="phase_lag"), "`phase_lag` should be a number, got str"),
+        (lambda: grading.expect_close(12.3, 57.2958, rtol=1e-3, name="phase_lag"),
+         "`phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %)"),
+    ]
+    for test, message in cases:
+        res = grading.check("ex", points=3, test=test)
+        assert (res.points, res.max_points, res.passed, res.message) == (0, 3, False, message)
+        assert capsys.readouterr().out == f"[ex] 0/3 points: {message}\n"
+    res = grading.check("ex", 1.5, lambda: 1 / 0, hint="divide by the time constant")
+    assert capsys.readouterr().out == (
+        "[ex] 0/1.5 points: raised ZeroDivisionError: division by zero Hint: divide by the time constant\n"
+    )
+    assert "Traceback" not in res.message
+
+
+def test_check_timeout_returns_quickly(capsys):
+    def forever():
+        while True:
+            pass
+
+    previous = signal.getsignal(signal.SIGALRM)
+    start = time.monotonic()
+    res = grading.check("ex-loop", points=1, test=forever, timeout=0.5)
+    elapsed = time.monotonic() - start
+    assert 0.4 < elapsed < 2.0
+    assert res.message == "timed out after 0.5 s (an infinite loop, or a simulation that is too long?)"
+    assert capsys.readouterr().out == f"[ex-loop] 0/1 points: {res.message}\n"
+    assert signal.getsignal(signal.SIGALRM) is previous
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
+def test_check_timeout_even_if_student_swallows_the_interruption():
+    def swallow_once():
+        try:
+            while True:
+                pass
+        except BaseException:  # noqa: BLE001 - what a student should not do
+            pass
+        while True:
+            pass
+
+    start = time.monotonic()
+    res = grading.check("ex", 1, swallow_once, timeout=0.3)
+    assert time.monotonic() - start < 2.0  # the timer re-fires every 0.1 s
+    assert not res.passed and res.message.startswith("timed out after 0.3 s")
+
+
+def test_check_timeout_off_main_thread():
+    stop = threading.Event()
+    box = {}
+
+    def slow():
+        while not stop.is_set():
+            time.sleep(0.01)
+
+    def worker():
+        box["res"] = grading.check("ex-thread", 1, slow, timeout=0.3)
+
+    start = time.monotonic()
+    t = threading.Thread(target=worker)
+    t.start()
+    t.join(5)
+    stop.set()
+    assert time.monotonic() - start < 3
+    assert box["res"].message.startswith("timed out after 0.3 s")
+    ok = []
+    t = threading.Thread(target=lambda: ok.append(grading.check("ex-thread-ok", 1, lambda: None, timeout=1)))
+    t.start()
+    t.join(5)
+    assert ok[0].passed
+
+
+def test_check_never_raises(capsys):
+    class Weird(Exception):
+        def __str__(self):
+            return "weird"
+
+    def raise_weird():
+        raise Weird()
+
+    for test in (None, 42, raise_weird, lambda: grading.expect_array(None, [1, 2])):
+        res = grading.check("ex", 1, test)
+        assert not res.passed
+    assert grading.check("ex", "lots", lambda: None).passed is False
+    with pytest.raises(KeyboardInterrupt):
+        grading.check("ex", 1, lambda: (_ for _ in ()).throw(KeyboardInterrupt()))
+
+
+def test_expect_helpers():
+    assert grading.expect_type(np.float64(1.0), float) == 1.0
+    for value in (1, 1.0, np.float32(2), np.int64(3)):
+        grading.expect_type(value, float, name="r")
+    for value, msg in [
+        (None, "`r` is still None: replace None with your answer"),
+        ("1", "`r` should be a number, got str"),
+        (True, "`r` should be a number, got bool"),
+        (np.zeros(2), "`r` should be a number, got ndarray of shape (2,)"),
+    ]:
+        with pytest.raises(AssertionError) as info:
+            grading.expect_type(value, float, name="r")
+        assert str(info.value) == msg
+    with pytest.raises(AssertionError, match=r"`P` should be a numpy array or a list, got tuple"):
+        grading.expect_type((1, 2), (np.ndarray, list), name="P")
+
+    grading.expect_close(np.array(2.0), 2.0)
+    grading.expect_close(1e-13, 0.0, atol=1e-12)
+    with pytest.raises(AssertionError, match=r"`x` should be a single number, got ndarray of shape \(1,\)"):
+        grading.expect_close(np.array([2.0]), 2.0, name="x")
+    with pytest.raises(AssertionError, match=r"`x` is nan \(not a number\)"):
+        grading.expect_close(float("nan"), 2.0, name="x")
+    with pytest.raises(AssertionError) as info:
+        grading.expect_close(1.00001, 1.0, name="x")
+    assert str(info.value) == "`x` = 1.00001 but the expected value is about 1 (relative error 0.001 %)"
+
+    grading.expect_array([1.0, 2.0, 3.0], np.array([1.0, 2.0, 3.0 + 1e-9]))
+    with pytest.raises(AssertionError) as info:
+        grading.expect_array([1.0, 2.0], [1.0, 2.0, 3.0], name="y")
+    assert str(info.value) == "`y` should have shape (3,), got shape (2,)"
+    with pytest.raises(AssertionError, match=r"transposed"):
+        grading.expect_array(np.zeros((2, 3)), np.zeros((3, 2)), name="M")
+    with pytest.raises(AssertionError) as info:
+        grading.expect_array([[1, 2], [3, 5]], [[1, 2], [3, 4]], name="M")
+    assert str(info.value) == (
+        "`M` differs from the expected values at 1 of 4 positions; first at index [1, 1]: 5 instead of about 4"
+    )
+    with pytest.raises(AssertionError, match=r"`y` should be an array of numbers, got list"):
+        grading.expect_array(["a", "b"], [1, 2], name="y")
+
+
+def test_registry_replace_and_summary(capsys):
+    grading.check("ex1", 2, lambda: 1 / 0)
+    grading.check("ex2", 3, lambda: None)
+    grading.check("ex3", 1, lambda: grading.expect_close(None, 1.0, name="k"), hint="use the formula")
+    grading.check("ex1", 2, lambda: None)  # re-run after a fix: replaces, keeps the position
+    capsys.readouterr()
+    assert [(r.exercise, r.passed) for r in grading.results()] == [("ex1", True), ("ex2", True), ("ex3", False)]
+    assert grading.summary() is None
+    assert capsys.readouterr().out == (
+        "Total: 5/6 points\n"
+        "  [ex3] 0/1 points: `k` is still None: replace None with your answer Hint: use the formula\n"
+    )
+    assert json.loads(json.dumps([r.to_dict() for r in grading.results()]))[0] == {
+        "exercise": "ex1", "points": 2, "max_points": 2, "passed": True, "message": "",
+    }
+    grading.reset()
+    assert grading.results() == []
+    grading.summary()
+    assert capsys.readouterr().out == "Total: 0/0 points\n"
+
+
+# --------------------------------------------------------------------------
+# grading
+# --------------------------------------------------------------------------
+
+
+def test_build_grading_notebook_restores_checks():
+    source = make_source()
+    student = make_student_notebook(source)
+    tampered = by_id(student)["check-ex1"]
+    tampered["source"] = 'grading.check("ex1-double", points=100, test=lambda: None)'
+    del student.cells[-1]  # summary cell deleted: not a check cell, not restored
+    nb, plan = build_grading_notebook(student, source)
+    sources = [c["source"] for c in nb.cells]
+    assert sources[0] == "from deadtime import grading"
+    assert CHECK_EX1 in sources and "points=100" not in json.dumps(sources)
+    assert sources[-2] == CHECK_EX2 and "__DEADTIME_RESULTS__" in sources[-1]
+    assert "grading.summary()" not in sources
+    assert plan.expected == {"ex1-double": 2, "ex2-gain": 3} and plan.complete
+    assert len({c["id"] for c in nb.cells}) == len(nb.cells)
+
+    del student.cells[4]  # the student deleted the visible check cell: it is appended
+    nb, _ = build_grading_notebook(student, source)
+    assert [c["source"] for c in nb.cells][-3:-1] == [CHECK_EX1, CHECK_EX2]
+
+
+def _write(nb, path: Path):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, path)
+
+
+def test_grade_submissions(course, tmp_path, capsys):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    student_nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
+    subs = tmp_path / "submissions"
+
+    alice = nbformat.from_dict(json.loads(json.dumps(student_nb)))
+    by_id(alice)["ex1-code"]["source"] = "def double(x):\n    return x + x"
+    by_id(alice)["ex2-code"]["source"] = "gain = 6 / 2\nopen('written-by-alice.txt', 'w').write('x')"
+    _write(alice, subs / "alice" / f"{NAME}.ipynb")
+    (subs / "alice" / "data.txt").write_text("alice's data")
+
+    _write(student_nb, subs / "bob" / f"{NAME}.ipynb")  # unmodified student version
+
+    carol = nbformat.from_dict(json.loads(json.dumps(student_nb)))
+    by_id(carol)["ex2-code"]["source"] = "gain = float(open('data.txt').read())"  # cwd = her folder
+    by_id(carol)["check-ex1"]["source"] = 'grading.check("ex1-double", points=100, test=lambda: None)'
+    carol.cells.append(_cell("code", 'grading.check("bonus", 50, lambda: None)', "carol-bonus"))
+    _write(carol, subs / "carol" / f"{NAME}.ipynb")
+    (subs / "carol" / "data.txt").write_text("3.0")
+
+    (subs / "dave").mkdir()
+    (subs / "dave" / f"{NAME}.ipynb").write_text("{ this is not json")
+    (subs / "erin.ipynb").write_text(nbformat.writes(student_nb))  # top level, unknown exercise name
+    (subs / "alice" / ".ipynb_checkpoints").mkdir()
+    (subs / "alice" / ".ipynb_checkpoints" / f"{NAME}-checkpoint.ipynb").write_text("{}")
+
+    snapshot = {p: p.read_bytes() for p in subs.rglob("*") if p.is_file()}
+    scores = tmp_path / "scores.csv"
+    executed = tmp_path / "executed"
+    start = time.monotonic()
+    rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores),
+                   "--timeout", "60", "--executed", str(executed)])
+    assert rc == 0
+    assert time.monotonic() - start < 45
+
+    # the submissions are untouched (nothing written, nothing added)
+    assert {p: p.read_bytes() for p in subs.rglob("*") if p.is_file()} == snapshot
+
+    with open(scores, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["student", "notebook", "exercise", "points", "max_points", "passed", "message"]
+    table = {(r["student"], r["exercise"]): r for r in rows}
+    nb_name = f"{NAME}.ipynb"
+    assert {r["notebook"] for r in rows} == {nb_name, "erin.ipynb"}
+
+    assert [(r["exercise"], r["points"], r["max_points"], r["passed"]) for r in rows if r["student"] == "alice"] == [
+        ("ex1-double", "2", "2", "True"), ("ex2-gain", "3", "3", "True"), ("TOTAL", "5", "5", "True"),
+    ]
+    assert table[("alice", "TOTAL")]["message"] == "2 of 2 checks passed"
+
+    assert table[("bob", "ex1-double")]["message"] == (
+        "`double(1.5)` returned None: write the function's body (it still returns None)"
+    )
+    assert table[("bob", "ex2-gain")]["message"] == "raised NameError: name 'gain' is not defined"
+    assert (table[("bob", "TOTAL")]["points"], table[("bob", "TOTAL")]["max_points"]) == ("0", "5")
+
+    # tampered check cell: graded with the source's check; the extra check is ignored
+    assert table[("carol", "ex1-double")]["points"] == "0"
+    assert table[("carol", "ex1-double")]["max_points"] == "2"
+    assert table[("carol", "ex2-gain")]["passed"] == "True"
+    assert ("carol", "bonus") not in table
+    assert (table[("carol", "TOTAL")]["points"], table[("carol", "TOTAL")]["max_points"]) == ("3", "5")
+    assert "ignored checks that are not in the source: bonus" in table[("carol", "TOTAL")]["message"]
+
+    dave = [r for r in rows if r["student"] == "dave"]
+    assert [(r["exercise"], r["points"], r["max_points"]) for r in dave] == [("TOTAL", "0", "5")]
+    assert "could not read the notebook" in dave[0]["message"]
+
+    erin = [r for r in rows if r["student"] == "erin"]
+    assert [(r["exercise"], r["points"], r["max_points"]) for r in erin] == [("TOTAL", "0", "0")]
+    assert "no exercise named erin.ipynb" in erin[0]["message"]
+
+    stdout = capsys.readouterr().out
+    assert "alice: 5/5 points\n" in stdout and "carol: 3/5 points\n" in stdout
+    assert f"wrote {scores} ({len(rows)} rows)" in stdout
+
+    # a check as the last expression of a cell shows only its printed line (no Out[...])
+    ran = nbformat.read(executed / "alice" / nb_name, as_version=4)
+    outputs = by_id(ran)["check-ex1"]["outputs"]
+    assert [o["output_type"] for o in outputs] == ["stream"]
+    assert outputs[0]["text"] == "[ex1-double] passed: 2/2 points\n"
+
+
+def test_grade_timeout_gives_zero(course, tmp_path):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
+    by_id(nb)["ex2-code"]["source"] = "import time\ntime.sleep(30)"
+    _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
+    rows = grade_submissions(tmp_path / "subs", sol, None, timeout=2, verbose=False)
+    assert [(r.exercise, r.points, r.max_points) for r in rows] == [("TOTAL", 0, 5)]
+    assert rows[0].message.startswith("timed out: a cell ran longer than the 2 s limit")
