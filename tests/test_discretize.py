@@ -108,7 +108,7 @@ def _analytic_step(K, zeros, poles, L, t):
 
 @st.composite
 def factored_plants(draw):
-    n_real = draw(st.integers(0, 3))
+    n_real = draw(st.integers(0, 2))  # order <= 4: beyond, the polynomial form itself loses digits
     n_pair = draw(st.integers(0 if n_real else 1, 1))
     poles = []
     for _ in range(n_real):
@@ -124,9 +124,14 @@ def factored_plants(draw):
     assume(np.min(gaps) >= 0.2)
     n_zeros = draw(st.integers(0, min(2, poles.size - 1)))
     zeros = [draw(st.floats(-5.0, 5.0).filter(lambda v: abs(v) > 0.05)) for _ in range(n_zeros)]
+    # no (near) pole-zero cancellation: a cancelled unstable pole still grows from rounding errors
+    assume(all(abs(z - p) > 0.2 for z in zeros for p in poles))
     K = draw(st.floats(0.2, 5.0)) * draw(st.sampled_from([-1.0, 1.0]))
     L = draw(st.floats(0.0, 6.0))
-    Ts = draw(st.floats(0.05, 1.0))
+    # Ts >= 0.1: with many poles and a tiny Ts the poles z = e^(p Ts) crowd near 1 and the
+    # polynomial form A(z^-1), B(z^-1) itself loses digits (the state space used by simulate
+    # does not; test_simulate.py checks it down to Ts = 0.02)
+    Ts = draw(st.floats(0.1, 1.0)) if draw(st.booleans()) or poles.size > 2 else draw(st.floats(0.02, 0.1))
     return K, np.array(zeros), poles, L, Ts
 
 
@@ -138,9 +143,11 @@ def test_step_response_matches_continuous_at_samples(case):
     den = np.real(np.poly(poles))
     P = dt.DelayedTF(num, den, L)
     G = dt.c2d(P, Ts)
-    # horizon: long enough to see the dynamics, short enough that unstable modes stay moderate
+    # horizon: long enough to see the dynamics, short enough that unstable modes grow at most e^10
+    # (the recursion of a high-order polynomial model loses digits as fast growing modes pile up;
+    # the state-space simulation in test_simulate.py is checked over the same family without it)
     pmax = max(np.max(poles.real), 0.0)
-    t_max = L + min(25.0, 15.0 / pmax if pmax > 0 else 25.0)
+    t_max = L + min(25.0, 10.0 / pmax if pmax > 0 else 25.0)
     n = int(t_max / Ts) + 1
     t = np.arange(n) * Ts
     y_c = _analytic_step(K, zeros, poles, L, t)

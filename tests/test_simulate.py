@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import deadtime as dt
+from test_discretize import _analytic_step, factored_plants
 
 
 class Constant(dt.DiscreteController):
@@ -34,6 +35,19 @@ def test_open_loop_is_exact_at_samples_with_fractional_delay():
     K, tau, L, Ts = 2.0, 3.0, 1.234, 0.1
     res = dt.simulate(dt.fopdt(K, tau, L), Constant(1.0, Ts), t_end=20.0)
     np.testing.assert_allclose(res.y, fopdt_step(K, tau, L, res.t), rtol=1e-12, atol=1e-12)
+
+
+@given(factored_plants(), st.floats(0.02, 1.0))
+@settings(max_examples=60, deadline=None)
+def test_open_loop_simulation_matches_analytic_step(case, Ts):
+    K, zeros, poles, L, _ = case
+    num = K * np.real(np.poly(zeros)) if zeros.size else np.array([K])
+    P = dt.DelayedTF(num, np.real(np.poly(poles)), L)
+    pmax = max(np.max(poles.real), 0.0)
+    t_end = L + min(25.0, 15.0 / pmax if pmax > 0 else 25.0)
+    res = dt.simulate(P, Constant(1.0, Ts), t_end)
+    y_c = _analytic_step(K, zeros, poles, L, res.t)
+    np.testing.assert_allclose(res.y, y_c, rtol=1e-10, atol=1e-10 * max(1.0, np.max(np.abs(y_c))))
 
 
 def test_load_disturbance_enters_at_the_plant_input():

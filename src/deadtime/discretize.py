@@ -16,6 +16,12 @@ of the sampling period ``Ts``: writing ``L = m*Ts + theta`` with
 to ``u(k-m)`` at ``t = k*Ts + theta``, and the fraction ``theta`` adds one
 coefficient to ``B`` (the modified z-transform). Then ``d = m`` for strictly
 proper plants.
+
+Numerics: the polynomial form is the thesis's, and it is what GPC and the
+other model-based controllers use. Like any transfer-function form it gets
+ill-conditioned when many poles ``z = e^(p Ts)`` crowd near 1 (high order and a
+small ``Ts``); :func:`simulate` therefore propagates the plant in state space
+(:func:`zoh_state_space`), which stays exact to rounding errors.
 """
 
 from __future__ import annotations
@@ -227,8 +233,9 @@ def c2d(plant, Ts):
     P = as_delayed_tf(plant)
     Phi, G0, G1, C, D, m, theta = zoh_state_space(P, Ts)
     n = P.order
-    a = np.poly(Phi) if n else np.ones(1)
-    a = np.real_if_close(a).astype(float)
+    # A(z^-1) from the continuous poles mapped by z = e^(p Ts): better conditioned than the
+    # eigenvalues of Phi, whose poles crowd near z = 1 when Ts is small.
+    a = np.real(np.poly(np.exp(np.roots(P.den) * Ts))) if n else np.ones(1)
     # Markov parameters h_j of the map v -> y (v(k) = u(k-m)), j = 0 .. n+1.
     h = np.zeros(n + 2)
     if theta == 0:
