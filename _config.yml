@@ -45,4 +45,5 @@ sphinx:
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
+    nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]
