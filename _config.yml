@@ -42,6 +42,9 @@ launch_buttons:
   notebook_interface: jupyterlab
 
 sphinx:
+  # MathJax served from the book itself, so formulas render offline too
+  extra_extensions:
+    - sphinx-mathjax-offline
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
