@@ -132,17 +132,21 @@ def _controller_info(controller):
     return (lambda w: np.asarray(fr(np.asarray(w, dtype=float)), dtype=complex)), dt, [], int(unstable)
 
 
-def loop_response(controller, plant, w):
-    """Open-loop frequency response ``L = C P`` at ``w`` (rad/s); see the module docstring."""
+def _loop_function(controller, plant):
+    """``w -> L(jw)`` for the loop ``C P``, with the plant (and its ZOH model) prepared once."""
     f, dt = _controller_info(controller)[:2]
-    w = np.asarray(w, dtype=float)
     if dt:
         from .discretize import c2d
 
-        Pd = c2d(plant, dt)
-        return f(w) * Pd.freqresp(w)
-    P = as_delayed_tf(plant)
-    return f(w) * P.freqresp(w)
+        Pfr = c2d(plant, dt).freqresp
+    else:
+        Pfr = as_delayed_tf(plant).freqresp
+    return lambda w: f(np.asarray(w, dtype=float)) * Pfr(np.asarray(w, dtype=float))
+
+
+def loop_response(controller, plant, w):
+    """Open-loop frequency response ``L = C P`` at ``w`` (rad/s); see the module docstring."""
+    return _loop_function(controller, plant)(w)
 
 
 def _default_grid(controller, plant, points_per_decade=400):
@@ -212,7 +216,7 @@ def margins(controller, plant, w=None):
     grid = _default_grid(controller, plant) if w is None else np.sort(np.asarray(w, dtype=float))
     if grid.ndim != 1 or grid.size < 3 or np.any(grid <= 0):
         raise ValueError("w must be a 1-D array of at least 3 positive frequencies (rad/s)")
-    Lfun = lambda ww: loop_response(controller, plant, ww)  # noqa: E731
+    Lfun = _loop_function(controller, plant)
     Lw = Lfun(grid)
     if not np.all(np.isfinite(Lw)):
         raise ValueError("the loop response is not finite on the frequency grid (a pole on the jw axis?)")

@@ -43,7 +43,7 @@ def dead_time_figure(L=0.5, Kc=1.0, Ti=1.0, K=1.0, tau=1.0, Ts=0.05, t_end=20.0,
     m = margins(C, P)
     ctrl = LinearController.from_continuous(C, Ts)
     res = simulate(P, ctrl, t_end, r=step(1.0, 1.0))
-    stable = np.isfinite(m.PM) and m.PM > 0 and m.GM > 1
+    stable = m.stable is not False  # the Nyquist count of margins()
     y = np.clip(res.y, -3, 5)
     ax_t.step(res.t, res.r, where="post", color="0.5", ls="--", lw=1, label="r")
     ax_t.plot(res.t, y, label="y")
