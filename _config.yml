@@ -8,6 +8,9 @@ exclude_patterns:
   - _build
   - .venv
   - venv
+  - env
+  - .env
+  - "**/site-packages"
   - "**/.ipynb_checkpoints"
   - src
   - tests

@@ -1,0 +1,50 @@
+"""The book's configuration: every page in the table of contents exists, every lesson and exercise
+is in it, and the build cannot sweep in virtual environments, build output or caches."""
+
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _toc_files(node):
+    if isinstance(node, dict):
+        for key, value in node.items():
+            if key in ("root", "file"):
+                yield value
+            else:
+                yield from _toc_files(value)
+    elif isinstance(node, list):
+        for item in node:
+            yield from _toc_files(item)
+
+
+def _resolve(stem):
+    for ext in (".md", ".ipynb"):
+        if (ROOT / f"{stem}{ext}").exists():
+            return ROOT / f"{stem}{ext}"
+    return None
+
+
+def test_every_toc_entry_exists():
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
+    missing = [f for f in _toc_files(toc) if _resolve(f) is None]
+    assert not missing
+
+
+def test_every_lesson_and_exercise_is_in_the_toc():
+    toc = set(_toc_files(yaml.safe_load((ROOT / "_toc.yml").read_text())))
+    pages = [p for p in (ROOT / "book").rglob("*") if p.suffix in (".md", ".ipynb") and ".ipynb_checkpoints" not in p.parts]
+    pages += list((ROOT / "exercises").glob("*.ipynb"))
+    absent = [str(p.relative_to(ROOT)) for p in pages if str(p.relative_to(ROOT).with_suffix("")) not in toc]
+    assert not absent
+
+
+def test_build_excludes_environments_and_caches():
+    cfg = yaml.safe_load((ROOT / "_config.yml").read_text())
+    assert cfg["only_build_toc_files"] is True
+    excluded = set(cfg["exclude_patterns"])
+    for pattern in ("_build", ".venv", "venv", "**/.ipynb_checkpoints", "exercises/solutions", "src", "tests"):
+        assert pattern in excluded, pattern
+    assert cfg["sphinx"]["config"]["nb_execution_raise_on_error"] is True
