@@ -194,3 +194,19 @@ def test_stability_agrees_with_pade_closed_loop_poles(Kp, Ti, tau, L, kind):
     worst = _pade_closed_loop_max_real(C, P)
     assume(abs(worst) > 0.02)  # keep away from the stability boundary, where Pade is not decisive
     assert dt.margins(C, P).stable == (worst < 0)
+
+
+def test_uncertainty_bound_against_brute_force():
+    P = dt.fopdt(1.5, 2.0, 3.0)
+    w = np.logspace(-2, 1.5, 60)
+    bound = dt.uncertainty_bound(P, w, gain=0.1, tau=0.2, delay=0.3, n_grid=21)
+    brute = np.zeros_like(w)
+    dl = np.linspace(-0.9, 0.9, 2001)[:, None]
+    for k in np.linspace(-0.1, 0.1, 9):
+        for f in np.linspace(0.8, 1.2, 21):
+            Pr = (1 + k) * 1.5 / (2.0 * f * 1j * w + 1) * np.exp(-1j * w * (3.0 + dl))
+            brute = np.maximum(brute, np.max(np.abs(Pr / P.freqresp(w) - 1), axis=0))
+    assert np.all(bound >= brute - 1e-12)          # never below the sampled truth
+    np.testing.assert_allclose(bound, brute, rtol=2e-3)  # and no looser than the sampling of dl
+    # at high frequency the dead-time error alone reaches 1 + |ratio|
+    assert bound[-1] == pytest.approx(1 + 1.1 * abs((2j * w[-1] + 1) / (1.6j * w[-1] + 1)), rel=1e-9)

@@ -350,15 +350,32 @@ def _scaled_time_constants(P, factor):
     return DelayedTF(P.num, den, P.delay)
 
 
+def _max_over_delay_error(c, theta_max):
+    """``max |c e^{-j theta} - 1|`` over ``|theta| <= theta_max``, exactly.
+
+    ``|c e^{-j theta} - 1|^2 = |c|^2 + 1 - 2|c| cos(arg c - theta)`` is largest
+    where ``arg c - theta`` is closest to an odd multiple of pi: ``|c| + 1`` if
+    the interval reaches one, otherwise at one of its ends.
+    """
+    phi = np.angle(c)
+    dist = np.abs((phi - np.pi + np.pi) % (2 * np.pi) - np.pi)  # distance of phi to the nearest odd multiple of pi
+    ends = np.maximum(np.abs(c * np.exp(-1j * theta_max) - 1.0), np.abs(c * np.exp(1j * theta_max) - 1.0))
+    return np.where(dist <= theta_max, np.abs(c) + 1.0, ends)
+
+
 def uncertainty_bound(plant_n, w, gain=0.0, tau=0.0, delay=0.0, n_grid=11):
     """Multiplicative uncertainty bound dP_bar(w) for parametric errors.
 
     The real plant is taken to differ from ``plant_n`` by a relative gain
     error in ``[-gain, gain]``, all its time constants (the non-zero poles)
     scaled by a factor in ``[1 - tau, 1 + tau]``, and its dead time scaled
-    by ``[1 - delay, 1 + delay]`` (e.g. ``gain=0.02`` for 2 %).
-    ``dP_bar(w) = max |P(jw)/P_n(jw) - 1|`` over a grid of those errors
-    (``n_grid`` values per parameter, the interval ends included).
+    by ``[1 - delay, 1 + delay]`` (e.g. ``gain=0.02`` for 2 %), and
+    ``dP_bar(w) = max |P(jw)/P_n(jw) - 1|`` over those errors.
+
+    The maximum over the gain error is reached at an end of its interval
+    (``|(1+k) x - 1|`` is convex in ``k``) and the maximum over the delay
+    error is computed in closed form; the time-constant factor is sampled at
+    ``n_grid`` values, the ends included.
     """
     Pn = as_delayed_tf(plant_n)
     w = np.asarray(w, dtype=float)
@@ -368,16 +385,15 @@ def uncertainty_bound(plant_n, w, gain=0.0, tau=0.0, delay=0.0, n_grid=11):
     if not isinstance(n_grid, numbers.Integral) or n_grid < 2:
         raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
     base = np.polyval(Pn.num, 1j * w) / np.polyval(Pn.den, 1j * w)
-    ks = np.linspace(-gain, gain, n_grid if gain else 1)
-    taus = np.linspace(-tau, tau, n_grid if tau else 1)
-    dls = np.linspace(-delay, delay, 2 * n_grid + 1 if delay else 1) * Pn.delay
+    ks = (-gain, gain) if gain else (0.0,)
+    taus = np.linspace(-tau, tau, n_grid) if tau else (0.0,)
+    theta_max = w * delay * Pn.delay
     out = np.zeros(w.shape)
     for e_tau in taus:
         Pt = _scaled_time_constants(Pn, 1.0 + e_tau) if e_tau else Pn
         ratio = (np.polyval(Pt.num, 1j * w) / np.polyval(Pt.den, 1j * w)) / base
         for k in ks:
-            for dl in dls:
-                out = np.maximum(out, np.abs((1.0 + k) * ratio * np.exp(-1j * w * dl) - 1.0))
+            out = np.maximum(out, _max_over_delay_error((1.0 + k) * ratio, theta_max))
     return out
 
 
