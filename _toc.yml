@@ -14,4 +14,5 @@ parts:
   - caption: Appendix
     chapters:
       - file: book/errata
+      - file: book/instructors
       - file: docs/architecture

@@ -87,6 +87,11 @@ class SimResult:
     Ts: float
     limits: Limits = field(default_factory=Limits)
 
+    def __repr__(self):
+        sat = 100.0 * np.mean(self.saturated)
+        return (f"SimResult({self.t.size} samples, Ts={self.Ts:g}, t_end={self.t[-1]:g}, "
+                f"y(end)={self.y[-1]:.4g}, u(end)={self.u_applied[-1]:.4g}, saturated {sat:.0f} % of samples)")
+
     @property
     def saturated(self):
         return np.abs(self.u - self.u_applied) > 1e-12 * np.maximum(1.0, np.abs(self.u))
