@@ -242,10 +242,10 @@ def c2d(plant, Ts):
         h[0] = D
     else:
         h[1] += D
-    CPk = C.copy()  # C Phi^(j-1), starting at j = 1
-    prev = None     # C Phi^(j-2)
-    for j in range(1, n + 2):
-        if n:
+    if n:
+        CPk = C.copy()  # C Phi^(j-1), starting at j = 1
+        prev = None     # C Phi^(j-2)
+        for j in range(1, n + 2):
             h[j] += (CPk @ G0).item()
             if prev is not None:
                 h[j] += (prev @ G1).item()
@@ -264,6 +264,4 @@ def c2d(plant, Ts):
                 "written as y(k) = z^-d B(z^-1) u(k-1) (eq. 2.27); add at least one sample of delay"
             )
         b, d = N[0:n + 1], m - 1
-    if b.size == 0:  # static gain with fractional delay handled above; keep one coefficient
-        b = np.zeros(1)
     return DiscreteModel(b=b, a=a, d=d, Ts=float(Ts))

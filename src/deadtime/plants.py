@@ -66,7 +66,7 @@ class DelayedTF:
     Examples
     --------
     >>> P = DelayedTF([1.0], [1.0, 1.0], delay=2.0)   # e^(-2s)/(s+1)
-    >>> round(abs(P.freqresp(1.0)), 6)
+    >>> print(f"{abs(P.freqresp(1.0)):.6f}")
     0.707107
     """
 
