@@ -5,6 +5,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import control  # noqa: E402
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import deadtime as dt  # noqa: E402
@@ -32,3 +33,15 @@ def test_explorer_has_three_sliders():
     sliders = box.children[0].children
     assert [s.description for s in sliders] == ["L (s)", "Kc", "Ti (s)"]
     assert all(isinstance(s, ipw.FloatSlider) for s in sliders)
+
+
+def test_sampling_figure_shows_the_discrete_model():
+    from deadtime.widgets import sampling_explorer, sampling_figure
+
+    ax, G = sampling_figure(L=1.05, Ts=0.3)
+    assert G.d == 3 and G.b.size == 2
+    assert "d = 3" in ax.get_title()
+    # the sampled points lie on the continuous curve
+    cont, samples = ax.lines[0], ax.lines[1]
+    np.testing.assert_allclose(samples.get_ydata(), np.interp(samples.get_xdata(), *cont.get_data()), atol=1e-9)
+    assert len(sampling_explorer().children[0].children) == 2

@@ -12,12 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import LinearController
+from .discretize import c2d
 from .indices import loop_response, margins
 from .plants import fopdt
 from .simulate import simulate
 from .signals import step
 
-__all__ = ["dead_time_figure", "dead_time_explorer"]
+__all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer"]
 
 
 def _pi(Kc, Ti):
@@ -97,3 +98,48 @@ def dead_time_explorer(L=0.5, Kc=1.0, Ti=1.0):
 
     out = ipw.interactive_output(draw, {"L": sL, "Kc": sK, "Ti": sT})
     return ipw.VBox([ipw.HBox([sL, sK, sT]), out])
+
+
+def sampling_figure(L=1.05, Ts=0.3, K=1.0, tau=1.0, t_end=6.0, ax=None):
+    """The step response of ``K e^{-Ls}/(tau s + 1)`` and of its exact ZOH model sampled every ``Ts``.
+
+    The title shows the discrete model: ``d`` whole samples of delay and the
+    coefficients of ``B`` (two of them when ``L`` is not a multiple of ``Ts``).
+    Returns the axes and the :class:`~deadtime.DiscreteModel`.
+    """
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 3.5))
+    P = fopdt(K, tau, L)
+    fine = Ts / 50.0
+    n_fine = int(np.floor(t_end / fine)) + 1
+    ax.plot(np.arange(n_fine) * fine, c2d(P, fine).step_response(n_fine), color="0.6", label="continuous plant")
+    G = c2d(P, Ts)
+    n = int(np.floor(t_end / Ts)) + 1
+    t = np.arange(n) * Ts
+    ax.plot(t, G.step_response(n), "o", color="tab:blue", label=f"sampled, Ts = {Ts:g} s")
+    ax.axvline(L, color="tab:red", lw=0.8, ls=":")
+    b = ", ".join(f"{v:.3f}" for v in G.b)
+    ax.set_title(f"L = {L:g} s = {L / Ts:.2f} Ts  ->  d = {G.d}, B = [{b}], a1 = {G.a[1]:.3f}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("y for a unit step of u")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize="small")
+    return ax, G
+
+
+def sampling_explorer(L=1.05, Ts=0.3):
+    """Sliders over the dead time and the sampling period, redrawing :func:`sampling_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    sL = ipw.FloatSlider(value=L, min=0.0, max=3.0, step=0.05, description="L (s)", continuous_update=False)
+    sT = ipw.FloatSlider(value=Ts, min=0.05, max=1.0, step=0.05, description="Ts (s)", continuous_update=False)
+
+    def draw(L, Ts):
+        sampling_figure(L=L, Ts=Ts)
+        plt.show()
+
+    out = ipw.interactive_output(draw, {"L": sL, "Ts": sT})
+    return ipw.VBox([ipw.HBox([sL, sT]), out])
