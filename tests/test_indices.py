@@ -210,3 +210,19 @@ def test_uncertainty_bound_against_brute_force():
     np.testing.assert_allclose(bound, brute, rtol=2e-3)  # and no looser than the sampling of dl
     # at high frequency the dead-time error alone reaches 1 + |ratio|
     assert bound[-1] == pytest.approx(1 + 1.1 * abs((2j * w[-1] + 1) / (1.6j * w[-1] + 1)), rel=1e-9)
+
+
+@given(st.floats(0.1, 6.0), st.floats(0.3, 6.0), st.floats(0.3, 4.0), st.floats(0.0, 2.0),
+       st.sampled_from(["stable", "integrating", "unstable"]), st.sampled_from([0.05, 0.1, 0.2]))
+@settings(max_examples=60, deadline=None)
+def test_discrete_stability_agrees_with_closed_loop_poles(Kp, Ti, tau, L, kind, Ts):
+    # sampled loop: exact, the delay is z^-d, so the closed-loop poles decide
+    from hypothesis import assume
+
+    P = {"stable": dt.fopdt(1.0, tau, L), "integrating": dt.ipdt(1.0 / tau, L),
+         "unstable": dt.ufopdt(1.0, tau, min(L, 0.5 * tau))}[kind]
+    Cd = control.sample_system(control.tf([Kp * Ti, Kp], [Ti, 0.0]), Ts, method="tustin")
+    poles = control.poles(control.feedback(Cd * dt.c2d(P, Ts).to_tf(), 1))
+    worst = np.max(np.abs(poles))
+    assume(abs(worst - 1) > 1e-3)
+    assert dt.margins(Cd, P).stable == (worst < 1)
