@@ -33,7 +33,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
-from .plants import DelayedTF, as_delayed_tf
+from .plants import as_delayed_tf
 
 __all__ = ["DiscreteModel", "c2d", "zoh_state_space"]
 
