@@ -14,11 +14,15 @@ import deadtime as dt
 def test_p_control_of_fopdt_closed_form(Kc, tau, L):
     m = dt.margins(Kc, dt.fopdt(1.0, tau, L))
     wc = np.sqrt(Kc**2 - 1) / tau
-    pm = 180 - np.degrees(wc * L + np.arctan(tau * wc))
-    pm = (pm + 180) % 360 - 180
+    pm_unwrapped = 180 - np.degrees(wc * L + np.arctan(tau * wc))
+    pm = (pm_unwrapped + 180) % 360 - 180
     assert m.wc == pytest.approx(wc, rel=1e-8)
     assert m.PM == pytest.approx(pm, abs=1e-6)
-    assert m.DM == pytest.approx(np.radians(pm) / wc, rel=1e-6, abs=1e-9)
+    # one crossover, phase falling with w: stable exactly when the unwrapped margin is > 0;
+    # an unstable loop has DM = 0
+    stable = pm_unwrapped > 0
+    assert m.DM == pytest.approx(np.radians(pm_unwrapped) / wc if stable else 0.0, rel=1e-6, abs=1e-9)
+    assert m.stable == stable
     assert len(m.crossovers) == 1
 
 
@@ -30,11 +34,12 @@ def test_pi_control_of_ipdt_closed_form(Kp, Ti, K, L):
     g = Kp * K
     x = (g**2 * Ti**2 + np.sqrt(g**4 * Ti**4 + 4 * Ti**2 * g**2)) / (2 * Ti**2)  # wc^2
     wc = np.sqrt(x)
-    pm = np.degrees(np.arctan(Ti * wc) - wc * L)
-    pm = (pm + 180) % 360 - 180
+    pm_unwrapped = np.degrees(np.arctan(Ti * wc) - wc * L)
+    pm = (pm_unwrapped + 180) % 360 - 180
     assert m.wc == pytest.approx(wc, rel=1e-8)
     assert m.PM == pytest.approx(pm, abs=1e-6)
-    assert m.DM == pytest.approx(np.radians(pm) / wc, rel=1e-6, abs=1e-9)
+    stable = pm_unwrapped > 0
+    assert m.DM == pytest.approx(np.radians(pm_unwrapped) / wc if stable else 0.0, rel=1e-6, abs=1e-9)
 
 
 def test_several_gain_crossovers():
@@ -49,8 +54,29 @@ def test_several_gain_crossovers():
         ph = -np.degrees(np.arctan2(2 * z * x, 1 - x * x)) - np.degrees(x * wn * L)
         pms.append((ph + 360) % 360 - 180)
     assert [pm for _, pm in m.crossovers] == pytest.approx(pms, abs=1e-6)
-    dms = [np.radians(pm) / (x * wn) for pm, x in zip(pms, xs)]
+    dms = [np.radians(pm % 360) / (x * wn) for pm, x in zip(pms, xs)]
     assert m.DM == pytest.approx(min(dms), rel=1e-6)
+
+
+def test_negative_phase_margin_at_a_stable_crossover_counts_from_360():
+    """A stable loop with three crossovers, one with PM < 0 (FSP, T0 = 0.5, IPDT).
+
+    Brute force: the smallest extra delay dL that puts 1 + L e^{-jw dL} through zero.
+    """
+    P = dt.ipdt(1.0, 1.0)
+    d = dt.fsp_tuning(P, 0.5)
+    m = dt.margins(d, P)
+    assert m.stable is True
+    assert min(pm for _, pm in m.crossovers) < 0
+    w = np.linspace(0.01, 40, 400_001)
+    Lw = d.freqresp(w) * P.freqresp(w)
+    near = np.abs(np.abs(Lw) - 1) < 2e-3
+    lag = (np.angle(Lw[near]) + np.pi) % (2 * np.pi)   # extra phase lag to reach -180 degrees
+    assert m.DM == pytest.approx(np.min(lag / w[near]), rel=2e-3)
+    # and a delay just above DM destabilises the loop, just below does not
+    for f, expect in ((0.98, True), (1.02, False)):
+        Pd = dt.DelayedTF(P.num, P.den, P.delay + f * m.DM)
+        assert dt.margins(d, Pd).stable is expect
 
 
 def test_ms_against_brute_force():

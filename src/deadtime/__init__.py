@@ -8,6 +8,11 @@ Plants and models
 Controllers
     :class:`Controller` (the protocol), :class:`DiscreteController`,
     :class:`LinearController`
+Dead-time compensators and PID from the FSP
+    :class:`SmithPredictor`, :class:`FilteredSmithPredictor`,
+    :func:`robustness_filter`, :func:`fsp_tuning` (:class:`FSPDesign`),
+    :func:`pid_from_fsp` (:class:`SeriesPID`, :class:`PIDController`),
+    :func:`first_order_model`
 Simulation
     :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`
 Indices
@@ -19,6 +24,9 @@ from .plants import DelayedTF, fopdt, ipdt, ufopdt
 from .parse import parse_plant
 from .discretize import DiscreteModel, c2d, zoh_state_space
 from .controller import Controller, DiscreteController, LinearController
+from .fsp import FirstOrderModel, FSPDesign, first_order_model, fsp_tuning
+from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
+from .pid import PIDController, SeriesPID, pid_from_fsp
 from .signals import Signal, step
 from .simulate import Limits, SimResult, simulate
 from .indices import (
@@ -37,6 +45,9 @@ __all__ = [
     "DelayedTF", "fopdt", "ipdt", "ufopdt", "parse_plant",
     "DiscreteModel", "c2d", "zoh_state_space",
     "Controller", "DiscreteController", "LinearController",
+    "FirstOrderModel", "FSPDesign", "first_order_model", "fsp_tuning",
+    "FilteredSmithPredictor", "SmithPredictor", "robustness_filter",
+    "PIDController", "SeriesPID", "pid_from_fsp",
     "Signal", "step", "Limits", "SimResult", "simulate",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",

@@ -112,6 +112,15 @@ class DiscreteFilter:
             z[i] = b[i + 1] * x - a[i + 1] * y + nxt
         return y
 
+    def peek(self):
+        """Output at this sample of a strictly proper filter (``num[0] == 0``), before its input is known.
+
+        ``step(x)`` then returns the same value and advances the state.
+        """
+        if self.b[0] != 0.0:
+            raise ValueError("peek() needs a strictly proper filter (num[0] == 0)")
+        return self.z[0] if self.z else 0.0
+
     def freqresp(self, w, Ts):
         zi = np.exp(-1j * np.asarray(w, dtype=float) * Ts)
         return np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi)

@@ -208,7 +208,11 @@ def margins(controller, plant, w=None):
         ``Ms`` = max |1/(1 + L)| (eq. 2.78); for each gain crossover ``wc_i``
         (|L| = 1) the phase margin ``PM_i`` (degrees, wrapped to (-180, 180]);
         ``PM``, ``wc`` at the crossover that gives the smallest delay margin
-        ``DM = min_i PM_i[rad] / wc_i`` (eq. 2.77, seconds); ``GM`` is the
+        ``DM = min_i PM_i[rad] / wc_i`` (eq. 2.77, seconds), where a negative
+        ``PM_i`` counts as ``PM_i + 360`` (the extra lag that brings that
+        crossover to -180 degrees: loops with several crossovers are often
+        stable with a negative phase margin at one of them); ``DM = 0`` when
+        the closed loop is already unstable. ``GM`` is the
         smallest ``1/|L|`` over phase crossovers (inf if none). All crossovers
         are listed in ``crossovers`` as ``(wc, PM)`` pairs.
     """
@@ -247,7 +251,7 @@ def margins(controller, plant, w=None):
         if not crossovers or abs(crossovers[-1][0] - wc) > 1e-9 * wc:
             crossovers.append((float(wc), float(pm)))
     if crossovers:
-        dms = [np.radians(pm) / wc for wc, pm in crossovers]
+        dms = [np.radians(pm % 360.0) / wc for wc, pm in crossovers]
         k = int(np.argmin(dms))
         DM, (wc, PM) = float(dms[k]), crossovers[k]
     else:
@@ -269,6 +273,8 @@ def margins(controller, plant, w=None):
     P = as_delayed_tf(plant)
     open_loop_unstable = int(np.sum(P.poles().real > 1e-9)) + c_unstable
     stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
+    if stable is False:
+        DM = 0.0
     return Margins(Ms=float(Ms), w_Ms=float(w_Ms), DM=DM, PM=float(PM), wc=float(wc), GM=float(GM),
                    wpc=float(wpc), crossovers=crossovers, stable=stable)
 

@@ -1,0 +1,373 @@
+"""The T0 design of the filtered Smith predictor (thesis section 2.1.3).
+
+One tuning parameter, ``T0`` (the desired closed-loop time constant), sets
+the whole FSP of a first-order model with dead time (Fig. 4):
+
+* the primary controller (eq. 2.8) places the delay-free closed-loop poles
+  at ``s = -1/T0``: a PI with ``tau_i = T`` and ``K = T/(T0 K_G)`` for the
+  stable model ``K_G/(sT + 1)``; a P with ``K = 1/(T0 K_G)`` for the
+  integrating model ``K_G/s``; a PI with ``tau_i = T0 (2 + T0/T)`` and
+  ``K = (T0 + 2T)/(T0 K_G)`` (a double pole at ``-1/T0``) for the unstable
+  model ``K_G/(sT - 1)``;
+* the robustness filter ``F_r = (1 + beta s)/(1 + s T_f)`` (eqs. 2.9-2.10)
+  with ``T_f = T0`` (stable, integrating) or ``T_f = tau_i`` (unstable), and
+  ``beta`` chosen so that the open-loop pole of the model leaves the load
+  disturbance response ``H_yq`` of eq. (3.7);
+* the reference filter ``F = (1 + s T_r)/(1 + s tau_i)`` (eq. 2.11), used in
+  the unstable case to cancel the zero of the PI (``F = 1`` otherwise).
+
+:func:`fsp_tuning` returns an :class:`FSPDesign` whose ``freqresp`` is the
+equivalent one-degree-of-freedom controller of eq. (2.12), so
+``margins(design, plant)`` gives Ms and the delay margin of the FSP loop,
+and whose :meth:`FSPDesign.controller` builds the discrete FSP of Fig. 3 for
+:func:`deadtime.simulate`.
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+from .plants import DelayedTF, as_delayed_tf
+
+__all__ = ["FirstOrderModel", "first_order_model", "fsp_tuning", "FSPDesign"]
+
+_KINDS = ("stable", "integrating", "unstable")
+
+
+@dataclass(frozen=True)
+class FirstOrderModel:
+    """A first-order model with dead time, read from a plant.
+
+    ``kind`` is ``"stable"`` (``K_G e^{-Ls}/(sT + 1)``), ``"integrating"``
+    (``K_G e^{-Ls}/s``, ``T`` is ``nan``) or ``"unstable"``
+    (``K_G e^{-Ls}/(sT - 1)``).
+    """
+
+    kind: str
+    K: float
+    T: float
+    L: float
+
+    def plant(self):
+        """The model as a :class:`deadtime.DelayedTF`."""
+        if self.kind == "stable":
+            return DelayedTF([self.K], [self.T, 1.0], self.L)
+        if self.kind == "integrating":
+            return DelayedTF([self.K], [1.0, 0.0], self.L)
+        return DelayedTF([self.K], [self.T, -1.0], self.L)
+
+    def fast_model(self):
+        """``G_n(s)``: the model without its dead time."""
+        P = self.plant()
+        return DelayedTF(P.num, P.den, 0.0)
+
+
+def first_order_model(plant, *, name="plant"):
+    """Recognise a first-order model with dead time and return its parameters.
+
+    The kind (stable, integrating, unstable) is read from the pole of the
+    model; anything that is not ``b e^{-Ls}/(s - p)`` is refused.
+
+    >>> first_order_model("2*exp(-3*s)/(4*s + 1)")
+    FirstOrderModel(kind='stable', K=2.0, T=4.0, L=3.0)
+    >>> first_order_model("exp(-s)/s").kind
+    'integrating'
+    """
+    P = as_delayed_tf(plant)
+    if P.num.size != 1 or P.den.size != 2:
+        raise ValueError(
+            f"{name} must be a first-order model with dead time, K e^(-Ls)/(sT + 1), K e^(-Ls)/s or "
+            f"K e^(-Ls)/(sT - 1); got {P} (numerator degree {P.num.size - 1}, denominator degree "
+            f"{P.den.size - 1})"
+        )
+    b = float(P.num[0])  # den is monic: b / (s - p)
+    p = -float(P.den[1])
+    L = float(P.delay)
+    scale = max(abs(p), 1.0)
+    if abs(p) <= 1e-12 * scale:
+        return FirstOrderModel("integrating", b, float("nan"), L)
+    T = 1.0 / abs(p)
+    if p < 0:
+        return FirstOrderModel("stable", b * T, T, L)
+    return FirstOrderModel("unstable", b * T, T, L)
+
+
+def _check_positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _primary(m, T0):
+    """(K, tau_i) of the primary controller; tau_i = inf means a P controller."""
+    if m.kind == "stable":
+        return m.T / (T0 * m.K), m.T
+    if m.kind == "integrating":
+        return 1.0 / (T0 * m.K), np.inf
+    tau_i = T0 * (2.0 + T0 / m.T)
+    return (T0 + 2.0 * m.T) / (T0 * m.K), tau_i
+
+
+def _beta_exact(m, T0):
+    """beta that removes the model pole from H_yq (eq. 3.7) with the exact delay.
+
+    The delay-free loop is ``CG/(1+CG) = (1 + s tau_i)/(1 + s T0)^2`` (unstable) or
+    ``1/(1 + s T0)`` (stable, integrating); ``H_yq`` has no pole at ``p`` when
+    ``F_r(p) e^{-Lp} CG/(1+CG)(p) = 1``. For the integrating model the pole is at
+    ``s = 0``, where that condition always holds; the condition that removes the
+    second, steady-state factor (zero offset under a load step) gives
+    ``beta = 2 T0 + L``.
+    """
+    if m.kind == "integrating":
+        return 2.0 * T0 + m.L
+    if m.kind == "stable":
+        # F_r(p) e^{-Lp} / (1 + p T0) = 1, p = -1/T, F_r = (1 + beta s)/(1 + s T0)
+        return m.T * (1.0 - (1.0 - T0 / m.T) ** 2 * np.exp(-m.L / m.T))
+    # p = 1/T, F_r = (1 + beta s)/(1 + s tau_i), loop (1 + s tau_i)/(1 + s T0)^2
+    return m.T * ((1.0 + T0 / m.T) ** 2 * np.exp(m.L / m.T) - 1.0)
+
+
+def _beta_pade(m, T0):
+    """The same condition with e^{-Ls} replaced by its first-order Padé approximant (eq. 2.16).
+
+    This ``beta`` is the ``T_i`` of the PID of eqs. 2.18-2.20.
+    """
+    if m.kind == "integrating":
+        return 2.0 * T0 + m.L
+    T, L = m.T, m.L
+    if m.kind == "stable":
+        if 2 * T + L == 0:  # pragma: no cover - T > 0
+            raise ValueError("degenerate model")
+        return T * (1.0 - (2 * T - L) * (T - T0) ** 2 / ((2 * T + L) * T ** 2))
+    if L >= 2 * T:
+        raise ValueError(
+            f"the Padé-based beta (eq. 2.20) needs L < 2T for an unstable model; got L = {L:g}, T = {T:g}"
+        )
+    return (T0 * (2 * T + T0) * (2 + L / T) + 2 * L * T) / (2 * T - L)
+
+
+def _rhp_zero_count(Q, a, b, scale):
+    """Zeros in Re s > 0 of the retarded quasi-polynomial ``Q = a(s) + b(s) e^{-Ls}``.
+
+    Argument principle along ``s = jw``: with ``k`` zeros at ``s = 0`` divided
+    out, ``Q/s^k`` of degree ``n - k`` winds by ``pi/2 ((n - k) - 2 n_R)`` as
+    ``w`` goes from 0 to infinity (``deg b < deg a`` makes the delay term vanish
+    at high frequency, as for a polynomial). ``scale`` (rad/s) is a typical
+    frequency of the loop.
+    """
+    a = np.trim_zeros(np.asarray(a, dtype=float), "f")
+    b = np.trim_zeros(np.asarray(b, dtype=float), "f")
+    n = a.size - 1
+    if b.size >= a.size:
+        raise ValueError("the quasi-polynomial is not of retarded type (deg b >= deg a)")
+    # zeros at the origin: slope of log|Q| over a decade far below the loop's frequencies
+    w_lo = 1e-5 * scale
+    q1, q2 = abs(Q(1j * w_lo)), abs(Q(10j * w_lo))
+    k = int(np.round(np.log10(q2 / q1))) if q1 > 0 else 0
+    k = max(k, 0)
+    # frequency above which the delay term is below 1e-3 of a(jw)
+    roots = np.roots(a) if n > 0 else np.zeros(0)
+    w_hi = 10 * max([scale] + [abs(r) for r in roots])
+    while abs(np.polyval(b, 1j * w_hi)) > 1e-3 * abs(np.polyval(a, 1j * w_hi)):
+        w_hi *= 10
+        if w_hi > 1e12 * scale:  # pragma: no cover - retarded type guarantees termination
+            raise RuntimeError("could not reach the high-frequency asymptote")
+    w = np.concatenate([[0.0], np.logspace(np.log10(w_lo), np.log10(w_hi), 20000)])
+    vals = Q(1j * w[1:]) / (1j * w[1:]) ** k
+    q0 = vals[0]
+    ph = np.unwrap(np.angle(np.concatenate([[q0], vals])))
+    # from w_hi to infinity the phase follows a(jw)/(jw)^k, which tends to (n - k) pi/2 + arg(a0)
+    end = (n - k) * np.pi / 2 + np.angle(a[0])
+    tail = (end - ph[-1] + np.pi) % (2 * np.pi) - np.pi
+    delta = ph[-1] - ph[0] + tail
+    nr = ((n - k) - 2 * delta / np.pi) / 2
+    return int(round(nr))
+
+
+class FSPDesign:
+    """A filtered Smith predictor designed by the T0 rule (see :func:`fsp_tuning`).
+
+    Attributes
+    ----------
+    model : FirstOrderModel
+        The first-order model the design uses.
+    T0 : float
+        Desired closed-loop time constant (seconds).
+    K, tau_i : float
+        Primary controller ``C_FSP = K (1 + s tau_i)/(s tau_i)`` (eq. 2.8);
+        ``tau_i = inf`` for the integrating case (a P controller).
+    beta, Tf : float
+        Robustness filter ``F_r = (1 + beta s)/(1 + s Tf)`` (eqs. 2.9-2.10).
+    Tr : float or None
+        Reference filter ``F = (1 + s Tr)/(1 + s tau_i)`` (eq. 2.11), used in
+        the unstable case only (``None`` otherwise, ``F = 1``).
+    dt : float
+        Always 0 (a continuous design, python-control's convention), so that
+        :func:`deadtime.margins` treats ``freqresp`` as a continuous controller.
+    """
+
+    dt = 0.0
+
+    def __init__(self, model, T0, K, tau_i, beta, Tf, Tr, beta_rule):
+        self.model = model
+        self.T0 = T0
+        self.K = K
+        self.tau_i = tau_i
+        self.beta = beta
+        self.Tf = Tf
+        self.Tr = Tr
+        self.beta_rule = beta_rule
+
+    # ----------------------------------------------------------- the blocks
+    def primary(self, s):
+        """``C_FSP(s)`` at complex ``s``."""
+        s = np.asarray(s, dtype=complex)
+        if np.isinf(self.tau_i):
+            return np.full(s.shape, self.K, dtype=complex)
+        return self.K * (1 + s * self.tau_i) / (s * self.tau_i)
+
+    def robustness_filter(self, s):
+        """``F_r(s)`` at complex ``s``."""
+        s = np.asarray(s, dtype=complex)
+        return (1 + self.beta * s) / (1 + self.Tf * s)
+
+    def reference_filter(self, s):
+        """``F(s)`` at complex ``s`` (1 unless the model is unstable)."""
+        s = np.asarray(s, dtype=complex)
+        if self.Tr is None:
+            return np.ones(s.shape, dtype=complex)
+        return (1 + self.Tr * s) / (1 + self.tau_i * s)
+
+    def equivalent(self, s):
+        """``C_eq(s)`` of eq. (2.12) at complex ``s``, exact dead time."""
+        s = np.asarray(s, dtype=complex)
+        n, a, b = self._polys()
+        return np.polyval(n, s) / (np.polyval(a, s) + np.polyval(b, s) * np.exp(-self.model.L * s))
+
+    def freqresp(self, w):
+        """``C_eq(jw)`` (eq. 2.12), ``w`` in rad/s: the feedback part of the equivalent 2DOF loop."""
+        return self.equivalent(1j * np.asarray(w, dtype=float))
+
+    def reference_equivalent(self, w):
+        """``F_eq(jw) = F(jw)/F_r(jw)``, the equivalent reference filter of Fig. 5."""
+        s = 1j * np.asarray(w, dtype=float)
+        return self.reference_filter(s) / self.robustness_filter(s)
+
+    def _polys(self):
+        """``C_eq = n(s) / (a(s) + b(s) e^{-Ls})`` as polynomial coefficient arrays."""
+        m = self.model
+        G = m.fast_model()
+        if np.isinf(self.tau_i):
+            Cn, Cd = np.array([self.K]), np.array([1.0])
+        else:
+            Cn, Cd = self.K * np.array([self.tau_i, 1.0]), np.array([self.tau_i, 0.0])
+        Nr, Dr = np.array([self.beta, 1.0]), np.array([self.Tf, 1.0])
+        CnGn = np.polymul(Cn, G.num)
+        n = np.polymul(np.polymul(Cn, Nr), G.den)
+        a = np.polyadd(np.polymul(np.polymul(Cd, Dr), G.den), np.polymul(CnGn, Dr))
+        b = -np.polymul(CnGn, Nr)
+        return n, a, b
+
+    def unstable_poles(self):
+        """Number of poles of ``C_eq`` in the open right half-plane.
+
+        :func:`deadtime.margins` needs it for its Nyquist count. ``C_eq`` is
+        ``n(s)/(a(s) + b(s) e^{-Ls})``; the quasi-polynomial denominator has
+        finitely many right half-plane zeros (``deg b < deg a``), counted by
+        the argument principle along the imaginary axis. In the unstable case
+        the zero at ``s = 1/T`` is shared with the numerator and removed.
+        """
+        n, a, b = self._polys()
+        m = self.model
+        L = m.L
+
+        def Q(s):
+            return np.polyval(a, s) + np.polyval(b, s) * np.exp(-L * s)
+
+        count = _rhp_zero_count(Q, a, b, scale=1.0 / self.T0)
+        if m.kind == "unstable":
+            p = 1.0 / m.T
+            if abs(Q(p)) <= 1e-8 * (abs(np.polyval(a, p)) + abs(np.polyval(b, p)) * np.exp(-L * p)):
+                count -= 1
+        return count
+
+    # -------------------------------------------------------- implementation
+    def controller(self, Ts, **kwargs):
+        """The discrete FSP of Fig. 3 for :func:`deadtime.simulate` (see :meth:`FilteredSmithPredictor.from_design`)."""
+        from .smith import FilteredSmithPredictor
+
+        return FilteredSmithPredictor.from_design(self, Ts, **kwargs)
+
+    def __repr__(self):
+        ti = "inf" if np.isinf(self.tau_i) else f"{self.tau_i:.4g}"
+        tr = "None" if self.Tr is None else f"{self.Tr:.4g}"
+        return (f"FSPDesign({self.model.kind}, T0={self.T0:.4g}: K={self.K:.4g}, tau_i={ti}, "
+                f"F_r=(1+{self.beta:.4g}s)/(1+{self.Tf:.4g}s) [beta {self.beta_rule}], Tr={tr})")
+
+
+def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
+    """Design a filtered Smith predictor for a first-order model by the T0 rule (section 2.1.3).
+
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str
+        A first-order model with dead time: stable ``K e^{-Ls}/(sT+1)``,
+        integrating ``K e^{-Ls}/s`` or unstable ``K e^{-Ls}/(sT-1)``; the
+        kind is read from its pole.
+    T0 : float
+        Desired closed-loop time constant (seconds), > 0. Small is fast and
+        fragile, large is slow and robust.
+    beta : "exact", "pade" or float, optional
+        Numerator time constant of the robustness filter. ``"exact"``
+        removes the model's pole from the disturbance response with the
+        exact dead time; ``"pade"`` does it with the first-order Padé
+        approximant, which gives the ``T_i`` of the PID of
+        :func:`deadtime.pid_from_fsp` (the thesis's case study 3.1.2 uses this
+        filter, ``F_r = 1/F``); a number sets it by hand.
+    Tr : float, optional
+        Reference filter zero for the unstable case (eq. 2.11); default ``T0``,
+        which makes the nominal reference response ``e^{-Ls}/(1 + s T0)`` in
+        all three cases.
+
+    Returns
+    -------
+    FSPDesign
+
+    Examples
+    --------
+    >>> d = fsp_tuning("exp(-2.7*s)/(0.62*s + 1)", T0=2.0, beta="pade")
+    >>> round(d.K, 3), round(d.tau_i, 3), round(d.beta, 3)      # sec. 3.1.2: 0.31, 0.62
+    (0.31, 0.62, 1.758)
+    """
+    T0 = _check_positive("T0", T0)
+    m = first_order_model(plant)
+    K, tau_i = _primary(m, T0)
+    if isinstance(beta, str):
+        if beta == "exact":
+            b = _beta_exact(m, T0)
+        elif beta == "pade":
+            b = _beta_pade(m, T0)
+        else:
+            raise ValueError(f"beta must be 'exact', 'pade' or a number, got {beta!r}")
+        rule = beta
+    else:
+        if isinstance(beta, bool) or not isinstance(beta, numbers.Real) or not np.isfinite(beta):
+            raise ValueError(f"beta must be 'exact', 'pade' or a finite number, got {beta!r}")
+        b = float(beta)
+        rule = "manual"
+    if m.kind == "unstable" and rule != "exact":
+        raise ValueError(
+            "an unstable model needs beta='exact': only then do the zeros of 1 - F_r e^{-Ls} cancel the "
+            "unstable pole, and without that cancellation the FSP (eq. 2.7) is internally unstable"
+        )
+    Tf = tau_i if m.kind == "unstable" else T0
+    if m.kind == "unstable":
+        Tr_v = T0 if Tr is None else _check_positive("Tr", Tr)
+    else:
+        if Tr is not None:
+            raise ValueError("Tr (the reference filter of eq. 2.11) is only used for unstable models")
+        Tr_v = None
+    return FSPDesign(m, T0, K, tau_i, b, Tf, Tr_v, rule)

@@ -1,0 +1,198 @@
+"""The series PID of eq. (2.17) and its tuning from the filtered Smith predictor.
+
+``C_PID(s) = kc (1 + s Ti)(1 + s Td) / (s Ti (1 + s alpha Td))``
+
+with a reference filter ``F(s) = (1 + s Tr)/(1 + s Ti)`` (eq. 2.11 with the
+PID's ``Ti``), which cancels the PID zero at ``-1/Ti`` from the set-point
+response. :func:`pid_from_fsp` fills the four parameters from ``T0`` by the
+low-frequency approximation of the FSP (Normey-Rico and Guzmán 2013; thesis
+eqs. 2.16-2.20): the dead time of the equivalent controller (eq. 2.12) is
+replaced by its first-order Padé approximant, which leaves ``Td = L/2`` and
+makes ``Ti`` equal to the Padé-based ``beta`` of the FSP's robustness filter.
+
+:meth:`SeriesPID.controller` discretizes the PID and its filter with Tustin's
+method (as the CSPS tool does) into a controller for :func:`deadtime.simulate`.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .controller import LinearController
+from .fsp import _check_positive, first_order_model
+
+__all__ = ["SeriesPID", "PIDController", "pid_from_fsp"]
+
+
+def _check_nonneg(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+class SeriesPID:
+    """A continuous series PID with a derivative filter and a reference filter (eq. 2.17).
+
+    Parameters
+    ----------
+    kc : float
+        Proportional gain (non-zero; negative for a plant with negative gain).
+    Ti : float
+        Integral time (seconds, > 0).
+    Td : float
+        Derivative time (seconds, >= 0; 0 gives a PI).
+    alpha : float
+        Derivative filter factor: the filter pole is at ``-1/(alpha Td)`` (> 0).
+    Tr : float or None
+        Zero of the reference filter ``F = (1 + s Tr)/(1 + s Ti)``; ``None``
+        means no reference filter (``F = 1``).
+
+    ``dt`` is 0 (a continuous controller), so ``margins(pid, plant)`` works.
+    """
+
+    dt = 0.0
+
+    def __init__(self, kc, Ti, Td, alpha, Tr=None):
+        if isinstance(kc, bool) or not isinstance(kc, numbers.Real) or not np.isfinite(kc) or kc == 0:
+            raise ValueError(f"kc must be a finite non-zero number, got {kc!r}")
+        self.kc = float(kc)
+        self.Ti = _check_positive("Ti", Ti)
+        self.Td = _check_nonneg("Td", Td)
+        self.alpha = _check_positive("alpha", alpha)
+        self.Tr = None if Tr is None else _check_nonneg("Tr", Tr)
+
+    # ------------------------------------------------------------ responses
+    def __call__(self, s):
+        """``C_PID(s)`` at complex ``s``."""
+        s = np.asarray(s, dtype=complex)
+        return (self.kc * (1 + s * self.Ti) * (1 + s * self.Td)
+                / (s * self.Ti * (1 + s * self.alpha * self.Td)))
+
+    def freqresp(self, w):
+        """``C_PID(jw)``, ``w`` in rad/s."""
+        return self(1j * np.asarray(w, dtype=float))
+
+    def reference_filter(self, s):
+        """``F(s)`` at complex ``s``."""
+        s = np.asarray(s, dtype=complex)
+        if self.Tr is None:
+            return np.ones(s.shape, dtype=complex)
+        return (1 + s * self.Tr) / (1 + s * self.Ti)
+
+    def tf(self):
+        """``(C_PID, F)`` as continuous python-control transfer functions (``F`` is None without a filter)."""
+        import control
+
+        num = self.kc * np.polymul([self.Ti, 1.0], [self.Td, 1.0])
+        den = np.polymul([self.Ti, 0.0], [self.alpha * self.Td, 1.0])
+        C = control.tf(np.trim_zeros(num, "f"), np.trim_zeros(den, "f"))
+        F = None if self.Tr is None else control.tf([self.Tr, 1.0], [self.Ti, 1.0])
+        return C, F
+
+    # ---------------------------------------------------------- discretized
+    def controller(self, Ts, antiwindup=None):
+        """A discrete 2DOF controller ``u = C(z)[F(z) r - y]``, both blocks by Tustin's method.
+
+        Parameters
+        ----------
+        Ts : float
+            Sampling period (seconds).
+        antiwindup : None
+            Only ``None`` (no anti-windup) in this version; the anti-windup
+            chapter adds the strategies of section 2.3.
+        """
+        if antiwindup is not None:
+            raise ValueError(f"antiwindup must be None (no anti-windup strategies yet), got {antiwindup!r}")
+        import control
+
+        C, F = self.tf()
+        Ts = _check_positive("Ts", Ts)
+        Cz = control.sample_system(C, Ts, method="tustin")
+        Fz = None if F is None else control.sample_system(F, Ts, method="tustin")
+        return PIDController(self, Cz, Ts, Fz)
+
+    def __repr__(self):
+        tr = "" if self.Tr is None else f", Tr={self.Tr:.4g}"
+        return f"SeriesPID(kc={self.kc:.4g}, Ti={self.Ti:.4g}, Td={self.Td:.4g}, alpha={self.alpha:.4g}{tr})"
+
+
+class PIDController(LinearController):
+    """A :class:`SeriesPID` discretized by Tustin's method (see :meth:`SeriesPID.controller`).
+
+    ``pid`` holds the continuous design; ``C`` and ``F`` the discrete blocks
+    as python-control transfer functions in ``z``.
+    """
+
+    def __init__(self, pid, C, Ts, F=None):
+        super().__init__(C, Ts=Ts, F=F)
+        self.pid = pid
+        self.C = C
+        self.F = F
+
+
+def pid_from_fsp(plant, T0, *, Tr=None):
+    """Tune the series PID of eq. (2.17) from the FSP with closed-loop time constant ``T0``.
+
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str
+        Stable ``K e^{-Ls}/(sT+1)``, integrating ``K e^{-Ls}/s`` or unstable
+        ``K e^{-Ls}/(sT-1)`` model; the kind is read from its pole.
+    T0 : float
+        Desired closed-loop time constant (seconds, > 0).
+    Tr : float, optional
+        Zero of the reference filter (eq. 2.11); default ``T0``, which makes
+        the nominal set-point response close to ``e^{-Ls}/(1 + s T0)``.
+
+    Returns
+    -------
+    SeriesPID
+        with ``Td = L/2`` and ``Ti``, ``kc``, ``alpha`` from eq. (2.18)
+        (stable), (2.19) (integrating) or (2.20) (unstable); the attributes
+        ``model`` and ``T0`` record the design.
+
+    Examples
+    --------
+    >>> pid = pid_from_fsp("exp(-2.7*s)/(0.62*s + 1)", T0=2.0)     # case study 3.1.2
+    >>> print(f"{pid.kc:.3f} {pid.Ti:.3f} {pid.Td:.2f} {pid.alpha:.3f}")
+    0.356 1.758 1.35 1.306
+    """
+    T0 = _check_positive("T0", T0)
+    m = first_order_model(plant)
+    K, L = m.K, m.L
+    if L <= 0:
+        raise ValueError("the plant has no dead time: the FSP-based PID (eqs. 2.17-2.20) needs L > 0")
+    if m.kind == "stable":
+        T = m.T
+        Ti = T * (1 - (2 * T - L) * (T - T0) ** 2 / ((2 * T + L) * T ** 2))   # eq. 2.18
+        den_k = L + 2 * T0 - Ti
+        kc = Ti / (K * den_k) if den_k != 0 else np.inf
+        den_a = L + T0 + L * Ti / (2 * T0) - T0 * L / (2 * T)
+        alpha = T0 / den_a if den_a != 0 else np.inf
+    elif m.kind == "integrating":
+        Ti = 2 * T0 + L                                                       # eq. 2.19
+        delta = T0 + 0.5 * L * (4 + L / T0)
+        kc = (2 + L / T0) / (K * delta)
+        alpha = T0 / delta
+    else:
+        T = m.T
+        if L >= 2 * T:
+            raise ValueError(
+                f"the PID of eq. (2.20) needs L < 2T for an unstable model (the Padé approximant of the "
+                f"FSP then has a valid series form); got L = {L:g}, T = {T:g}"
+            )
+        Ti = (T0 * (2 * T + T0) * (2 + L / T) + 2 * L * T) / (2 * T - L)       # eq. 2.20
+        delta = T0 ** 2 - T * (L + T0 * (2 + T0 / T) - Ti)
+        kc = Ti * T / (K * delta) if delta != 0 else np.inf
+        alpha = T0 ** 2 / delta if delta != 0 else np.inf
+    if not (np.isfinite(kc) and np.isfinite(alpha) and Ti > 0 and alpha > 0 and kc * K > 0):
+        raise ValueError(
+            f"T0 = {T0:g} gives no valid series PID for this {m.kind} model (Ti = {Ti:.4g}, "
+            f"kc = {kc:.4g}, alpha = {alpha:.4g}); try a T0 closer to the dead time L = {L:g}"
+        )
+    pid = SeriesPID(kc, Ti, 0.5 * L, alpha, Tr=T0 if Tr is None else Tr)
+    pid.model = m
+    pid.T0 = T0
+    return pid

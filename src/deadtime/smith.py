@@ -1,0 +1,471 @@
+"""Discrete dead-time compensators: the Smith predictor and the filtered Smith predictor.
+
+Both follow Fig. 2 of the thesis: a model ``P_n(z) = G_n(z) z^{-d}`` (ZOH)
+predicts the output ``d`` samples ahead, and the primary controller ``C(z)``
+acts on ``e = F(z) r - y_p``. With the robustness filter ``F_r(z)`` on the
+prediction error,
+
+    y_p = G_n u + F_r (y - G_n z^{-d} u) = S(z) u + F_r(z) y,
+    S(z) = G_n(z) [1 - F_r(z) z^{-d}]                               (eq. 2.7)
+
+which is the practical structure of Fig. 3: ``S`` is computed once, with the
+poles of ``G_n`` on or outside the unit circle cancelled exactly by the zeros
+of ``1 - F_r z^{-d}``, so the predictor is internally stable for integrating
+and unstable models. The Smith predictor is the case ``F_r = 1``.
+
+All polynomials here are in powers of ``x = z^{-1}``, lowest power first.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+
+from .controller import DiscreteController, DiscreteFilter, _tf_z
+from .discretize import DiscreteModel, c2d
+
+__all__ = ["FilteredSmithPredictor", "SmithPredictor", "robustness_filter"]
+
+_UNIT = 1e-9  # a pole with |p| >= 1 - _UNIT counts as on or outside the unit circle
+
+
+# ------------------------------------------------------------------ helpers
+def _trim(p):
+    p = np.atleast_1d(np.asarray(p, dtype=float))
+    nz = np.flatnonzero(p)
+    return p[: nz[-1] + 1] if nz.size else np.zeros(1)
+
+
+def _block(obj, Ts, name, allow_none=False):
+    """(num, den) in powers of z^-1 from a number, a (num, den) pair, or a python-control TF.
+
+    A continuous TF is discretized with Tustin's method.
+    """
+    if obj is None:
+        if allow_none:
+            return None
+        raise ValueError(f"{name} is required")
+    if isinstance(obj, numbers.Real) and not isinstance(obj, bool):
+        if not np.isfinite(obj):
+            raise ValueError(f"{name} must be finite, got {obj!r}")
+        return np.array([float(obj)]), np.ones(1)
+    try:
+        import control
+    except ImportError:  # pragma: no cover
+        control = None
+    if control is not None and isinstance(obj, control.TransferFunction):
+        if obj.ninputs != 1 or obj.noutputs != 1:
+            raise ValueError(f"{name} must be SISO")
+        if obj.dt in (0, None):
+            obj = control.sample_system(obj, Ts, method="tustin")
+        elif obj.dt is True or abs(obj.dt - Ts) > 1e-12 * Ts:
+            raise ValueError(f"{name} has dt={obj.dt} but the predictor runs with Ts={Ts}")
+        num, den = _tf_z(obj, name)
+        return num / den[0], den / den[0]
+    if isinstance(obj, (tuple, list)) and len(obj) == 2:
+        num = np.atleast_1d(np.asarray(obj[0], dtype=float))
+        den = np.atleast_1d(np.asarray(obj[1], dtype=float))
+        if num.ndim != 1 or den.ndim != 1 or den.size == 0 or den[0] == 0:
+            raise ValueError(f"{name}: (num, den) must be 1-D coefficient arrays in z^-1 with den[0] != 0")
+        if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+            raise ValueError(f"{name} has non-finite coefficients")
+        return num / den[0], den / den[0]
+    raise TypeError(f"{name} must be a number, a (num, den) pair in z^-1, or a python-control TransferFunction")
+
+
+def _as_model(model, Ts):
+    if isinstance(model, DiscreteModel):
+        if Ts is not None and abs(float(Ts) - model.Ts) > 1e-12 * model.Ts:
+            raise ValueError(f"Ts={Ts} differs from the model's Ts={model.Ts}")
+        return model
+    if Ts is None:
+        raise ValueError("Ts is required when the model is continuous (it is discretized with a ZOH)")
+    return c2d(model, Ts)
+
+
+def _split_poles(a):
+    """A(x) = A_u(x) A_s(x): A_u holds the poles with |p| >= 1 (roots x = 1/p with |x| <= 1)."""
+    a = _trim(a)
+    if a.size == 1:
+        return np.ones(1), a, np.zeros(0)
+    xr = npoly.polyroots(a)  # roots in x = z^-1: x = 1/p
+    bad = np.abs(xr) <= 1 + _UNIT
+    Au = np.real(npoly.polyfromroots(xr[bad])) if bad.any() else np.ones(1)
+    # normalise A_u(0) = 1 (it is monic in x from polyfromroots: rescale)
+    Au = Au / Au[0]
+    As, rem = npoly.polydiv(a, Au)
+    return Au, _trim(As), 1.0 / xr[bad]
+
+
+def _polyval(p, x):
+    return npoly.polyval(x, p)
+
+
+def _cancel_common(num, den, tol=1e-7):
+    """Remove the roots that ``num`` and ``den`` (polynomials in x) share, within ``tol``."""
+    num, den = _trim(num), _trim(den)
+    if num.size < 2 or den.size < 2:
+        return num, den
+    rn, rd = list(npoly.polyroots(num)), list(npoly.polyroots(den))
+    common = []
+    for r in list(rn):
+        for q in rd:
+            if abs(r - q) <= tol * max(1.0, abs(q)):
+                common.append(q)
+                rn.remove(r)
+                rd.remove(q)
+                break
+    if not common:
+        return num, den
+    factor = np.real(npoly.polyfromroots(common))
+    n2, _ = npoly.polydiv(num, factor)
+    d2, _ = npoly.polydiv(den, factor)
+    return _trim(n2), _trim(d2)
+
+
+# ---------------------------------------------------------------- F_r design
+def robustness_filter(model, C, Tf, *, cancel=None, order=None):
+    """Design the FSP robustness filter ``F_r(z)`` so that chosen model poles leave ``H_yq``.
+
+    The nominal load-disturbance response of the FSP (eq. 3.7, discrete) is
+    ``H_yq = P_n [1 - z^{-d} F_r T]`` with ``T = C G_n/(1 + C G_n)`` the
+    delay-free closed loop. ``F_r = N(z^{-1})/(1 - e^{-Ts/Tf} z^{-1})^n`` is
+    solved (linear equations in the coefficients of ``N``) so that the
+    bracket vanishes
+
+    * at every pole of ``G_n`` on or outside the unit circle, and at the poles
+      listed in ``cancel``, with their multiplicity (they leave ``H_yq``, and
+      ``S`` of eq. 2.7 is stable);
+    * once more at ``z = 1`` (zero steady-state error after a load step).
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        ``P_n(z)`` with its dead time ``d``.
+    C : number, (num, den) in z^-1, or python-control TF
+        The primary controller (a continuous TF is discretized by Tustin).
+    Tf : float
+        Time constant of the filter's poles (seconds, > 0).
+    cancel : sequence of complex, optional
+        Stable poles of ``G_n`` (in z) to remove too, e.g. a slow pole.
+        Default: none for a model with poles on or outside the unit circle;
+        for a stable model, its slowest pole (as the continuous T0 rule does).
+    order : int, optional
+        Filter order ``n``; default: number of conditions minus one.
+
+    Returns
+    -------
+    (num, den) : tuple of ndarray
+        ``F_r`` in powers of ``z^-1``, with ``F_r(1) = 1``.
+    """
+    if not isinstance(model, DiscreteModel):
+        raise TypeError(f"model must be a DiscreteModel (use c2d), got {type(model).__name__}")
+    Ts = model.Ts
+    if isinstance(Tf, bool) or not isinstance(Tf, numbers.Real) or not np.isfinite(Tf) or Tf <= 0:
+        raise ValueError(f"Tf must be a finite number > 0 (seconds), got {Tf!r}")
+    Nc, Dc = _block(C, Ts, "C")
+    a = _trim(model.a)
+    Bx = np.concatenate([[0.0], model.b])  # G_n = x B(x)/A(x)
+    Au, As, p_bad = _split_poles(a)
+    poles = list(p_bad)
+    if cancel is None:
+        if not poles and a.size > 1:
+            pz = 1.0 / npoly.polyroots(a)
+            poles = [pz[np.argmax(np.abs(pz))]]
+    else:
+        for p in np.atleast_1d(np.asarray(cancel, dtype=complex)):
+            zp = 1.0 / npoly.polyroots(a)
+            if np.min(np.abs(zp - p)) > 1e-6 * max(1.0, abs(p)):
+                raise ValueError(f"cancel: {p} is not a pole of the model (poles: {np.round(zp, 6).tolist()})")
+            if not any(abs(p - q) < 1e-9 for q in poles):
+                poles.append(complex(zp[np.argmin(np.abs(zp - p))]))
+    # conditions: (x_p, derivative order j)
+    conds = []
+    for p in _unique_with_multiplicity(poles):
+        x, mult = 1.0 / p[0], p[1]
+        if abs(p[0] - 1) < 1e-9:
+            mult += 1  # integrator: one more zero for the steady state
+        conds += [(x, j) for j in range(mult)]
+    if not any(abs(x - 1) < 1e-9 for x, _ in conds):
+        conds.append((1.0 + 0j, 0))
+    nN = len(conds)
+    n = nN - 1 if order is None else int(order)
+    if n < 0:
+        raise ValueError("order must be >= 0")
+    zf = np.exp(-Ts / float(Tf))
+    Dr = np.real(npoly.polypow(np.array([1.0, -zf]), n))
+    # T = Tn/Td with Tn = Nc x B, Td = Dc A + Nc x B, after removing the factors that C and G_n
+    # cancel between them (a PI zero placed on the model pole): T must be evaluated at that pole.
+    Ln, Ld = _cancel_common(npoly.polymul(Nc, Bx), npoly.polymul(Dc, a))
+    Tn = Ln
+    Td = npoly.polyadd(Ld, Ln)
+    d = model.d
+    rhs_poly = npoly.polymul(Dr, Td)
+    M = np.zeros((len(conds), nN), dtype=complex)
+    rhs = np.zeros(len(conds), dtype=complex)
+    for r, (x, j) in enumerate(conds):
+        rhs[r] = _polyval(npoly.polyder(rhs_poly, j) if j else rhs_poly, x)
+        for i in range(nN):
+            basis = npoly.polymul(np.concatenate([np.zeros(d + i), [1.0]]), Tn)
+            M[r, i] = _polyval(npoly.polyder(basis, j) if j else basis, x)
+    try:
+        coef = np.linalg.solve(M, rhs)
+    except np.linalg.LinAlgError as exc:
+        raise ValueError("the filter conditions are singular (is the primary controller zero?)") from exc
+    if np.max(np.abs(coef.imag)) > 1e-8 * max(1.0, np.max(np.abs(coef.real))):
+        raise ValueError("complex poles must be cancelled in conjugate pairs")
+    return coef.real, Dr
+
+
+def _zeros_inside_unit_disc(p):
+    """Zeros of the polynomial ``p(x)`` with ``|x| < 1`` (poles outside the unit circle in z)."""
+    p = _trim(p)
+    scale = np.sum(np.abs(p))
+    for root in (1.0, -1.0):  # integrators and Nyquist-frequency poles sit on the circle
+        while p.size > 1 and abs(npoly.polyval(root, p)) < 1e-9 * scale:
+            p, _ = npoly.polydiv(p, np.array([1.0, -1.0 / root]) * (-root))
+            p = _trim(p)
+    if p.size < 2:
+        return 0
+    n = max(20000, 40 * p.size)
+    theta = np.linspace(0.0, 2 * np.pi, n + 1)
+    vals = npoly.polyval(np.exp(1j * theta), p)
+    if np.min(np.abs(vals)) < 1e-12 * scale:
+        raise ValueError("a pole of the equivalent controller lies on the unit circle")
+    winding = np.sum(np.angle(vals[1:] / vals[:-1])) / (2 * np.pi)
+    return int(round(winding))
+
+
+def _unique_with_multiplicity(poles, tol=1e-6):
+    out = []
+    for p in poles:
+        for k, (q, m) in enumerate(out):
+            if abs(p - q) < tol * max(1.0, abs(q)):
+                out[k] = (q, m + 1)
+                break
+        else:
+            out.append((complex(p), 1))
+    return out
+
+
+# --------------------------------------------------------------- predictors
+class FilteredSmithPredictor(DiscreteController):
+    """The filtered Smith predictor of Fig. 2, implemented as Fig. 3 (eq. 2.7).
+
+    ``u = C(z) [F(z) r - y_p]``, ``y_p = S(z) u + F_r(z) y``.
+
+    Parameters
+    ----------
+    model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
+        The nominal model ``P_n(z) = G_n(z) z^{-d}``; a continuous model is
+        discretized with a ZOH (:func:`deadtime.c2d`).
+    C : number, (num, den) in z^-1, or python-control TF
+        Primary controller; a continuous TF is discretized with Tustin's method.
+    Fr : same types as ``C``
+        Robustness filter (unit static gain unless you know why not). For a
+        model with poles on or outside the unit circle, ``1 - F_r z^{-d}`` must
+        vanish at them (see :func:`robustness_filter`); otherwise a
+        ``ValueError`` explains which pole is left.
+    F : same types as ``C``, optional
+        Reference filter (default 1).
+    Ts : float, optional
+        Sampling period; taken from the model when it is discrete.
+
+    Notes
+    -----
+    ``update(u_applied)`` drives the predictor's model with the control the
+    actuator really applied, so the prediction stays right under saturation;
+    the primary controller itself has no anti-windup.
+    """
+
+    def __init__(self, model, C, Fr, F=None, Ts=None):
+        model = _as_model(model, Ts)
+        super().__init__(model.Ts)
+        self.model = model
+        Ts = self.Ts
+        self._Cp = _block(C, Ts, "C")
+        self._Frp = _block(Fr, Ts, "Fr")
+        self._Fp = _block(F, Ts, "F", allow_none=True)
+        self._build_S()
+        self._C = DiscreteFilter(*self._Cp)
+        self._Fr = DiscreteFilter(*self._Frp)
+        self._F = None if self._Fp is None else DiscreteFilter(*self._Fp)
+        self._S = DiscreteFilter(*self._Sp)
+
+    def _build_S(self):
+        m = self.model
+        Nr, Dr = self._Frp
+        a = _trim(m.a)
+        Bx = np.concatenate([[0.0], m.b])
+        Q = npoly.polysub(Dr, np.concatenate([np.zeros(m.d), Nr]))  # Dr - x^d Nr
+        Au, As, p_bad = _split_poles(a)
+        if Au.size > 1:
+            Qr, rem = npoly.polydiv(Q, Au)
+            scale = max(np.max(np.abs(Q)), 1.0)
+            if rem.size and np.max(np.abs(rem)) > 1e-7 * scale:
+                left = [complex(p) for p in p_bad if abs(_polyval(Q, 1.0 / p)) > 1e-7 * scale]
+                raise ValueError(
+                    "1 - F_r z^-d does not vanish at the model pole(s) "
+                    f"{np.round(left, 6).tolist()} on or outside the unit circle: S(z) of eq. (2.7) would be "
+                    "unstable and the predictor internally unstable. Design F_r with "
+                    "deadtime.robustness_filter (or use a stable model)"
+                )
+            Q = Qr
+        self._Sp = (npoly.polymul(Bx, Q), npoly.polymul(As, Dr))
+
+    @classmethod
+    def from_design(cls, design, Ts):
+        """The discrete FSP of a continuous T0 design (:func:`deadtime.fsp_tuning`).
+
+        The design is redone for the ZOH model ``G_n(z) = b z^{-1}/(1 - p z^{-1})``
+        with the closed-loop pole mapped to ``z0 = e^{-Ts/T0}`` (section 2.1.3
+        in discrete time):
+
+        * stable: ``C = K'(1 - p z^{-1})/(1 - z^{-1})``, the PI zero on the model
+          pole, ``K' = (1 - z0)/b``;
+        * integrating: ``C = K' = (1 - z0)/b``;
+        * unstable: a PI ``(q0 + q1 z^{-1})/(1 - z^{-1})`` giving the double pole
+          ``z0``, and a reference filter with its pole on the PI zero and its
+          zero at ``e^{-Ts/Tr}`` (eq. 2.11).
+
+        A dead time that is not a multiple of ``Ts`` gives ``B`` two
+        coefficients; ``b`` is then their sum (stable, integrating: the loop
+        stays second order and stable), and the unstable case places a third
+        pole ``c`` as well.
+
+        With ``beta='exact'`` the robustness filter comes from
+        :func:`robustness_filter` (the continuous rule's conditions, exact for
+        the sampled model); otherwise the continuous ``F_r`` is discretized by
+        Tustin's method.
+        """
+        import control
+
+        m = design.model
+        model = c2d(m.plant(), Ts)
+        b = float(np.sum(model.b))
+        z0 = np.exp(-Ts / design.T0)
+        F = None
+        if m.kind == "stable":
+            p = np.exp(-Ts / m.T)
+            k = (1 - z0) / b
+            C = (k * np.array([1.0, -p]), np.array([1.0, -1.0]))
+        elif m.kind == "integrating":
+            C = (1 - z0) / b
+        else:
+            p = np.exp(Ts / m.T)
+            b0, b1 = (model.b[0], model.b[1]) if model.b.size > 1 else (model.b[0], 0.0)
+            # (1 - x)(1 - p x) + x (b0 + b1 x)(q0 + q1 x) = (1 - z0 x)^2 (1 - c x): linear in q0, q1, c
+            M = np.array([[b0, 0.0, 1.0], [b1, b0, -2 * z0], [0.0, b1, z0 ** 2]])
+            rhs = np.array([1 + p - 2 * z0, z0 ** 2 - p, 0.0])
+            q0, q1, c = np.linalg.solve(M, rhs)
+            if abs(c) >= 1:
+                raise ValueError(
+                    f"with a dead time that is not a multiple of Ts, T0 = {design.T0:g} s cannot be placed "
+                    f"with a stable third pole (c = {c:.3g}); use a larger T0 or a smaller Ts"
+                )
+            C = (np.array([q0, q1]), np.array([1.0, -1.0]))
+            zr = np.exp(-Ts / design.Tr)
+            F = ((q0 + q1) / (1 - zr) * np.array([1.0, -zr]), np.array([q0, q1]))
+        if design.beta_rule == "exact":
+            Fr = robustness_filter(model, C, design.Tf)
+        else:
+            Fr = control.sample_system(control.tf([design.beta, 1.0], [design.Tf, 1.0]), Ts, method="tustin")
+        fsp = cls(model, C, Fr, F=F)
+        fsp.design = design
+        return fsp
+
+    # ----------------------------------------------------------- protocol
+    def reset(self):
+        for f in (self._C, self._Fr, self._F, self._S):
+            if f is not None:
+                f.reset()
+        self.y_p = 0.0
+
+    def compute(self, r, y):
+        y_p = self._S.peek() + self._Fr.step(y)
+        self.y_p = y_p
+        rf = self._F.step(r) if self._F is not None else r
+        return self._C.step(rf - y_p)
+
+    def update(self, u_applied):
+        self._S.step(u_applied)
+
+    # ----------------------------------------------------- linear analysis
+    def _eq_polys(self):
+        Nc, Dc = self._Cp
+        Nr, Dr = self._Frp
+        Ns, Ds = self._Sp
+        # C_eq = C Fr / (1 + C S) = Nc Nr Ds / (Dr (Dc Ds + Nc Ns))
+        num = npoly.polymul(npoly.polymul(Nc, Nr), Ds)
+        den = npoly.polymul(Dr, npoly.polyadd(npoly.polymul(Dc, Ds), npoly.polymul(Nc, Ns)))
+        return num, den
+
+    @property
+    def S(self):
+        """``S(z)`` of eq. (2.7) as (num, den) in powers of z^-1."""
+        return tuple(np.array(p) for p in self._Sp)
+
+    @property
+    def Fr(self):
+        """``F_r(z)`` as (num, den) in powers of z^-1."""
+        return tuple(np.array(p) for p in self._Frp)
+
+    def equivalent(self):
+        """The equivalent 2DOF controller of Fig. 5: a :class:`deadtime.LinearController` with
+        ``C_eq = C F_r / (1 + C S)`` and ``F_eq = F / F_r``."""
+        from .controller import LinearController
+
+        num, den = self._eq_polys()
+        Nr, Dr = self._Frp
+        Nf, Df = self._Fp if self._Fp is not None else (np.ones(1), np.ones(1))
+        return LinearController((num, den), Ts=self.Ts,
+                                F=(npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr)))
+
+    def freqresp(self, w):
+        """``C_eq(e^{jwTs})``, ``w`` in rad/s, so :func:`deadtime.margins` works on the FSP."""
+        num, den = self._eq_polys()
+        x = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
+        return _polyval(num, x) / _polyval(den, x)
+
+    def unstable_poles(self):
+        """Poles of ``C_eq`` outside the unit circle (for the Nyquist count of :func:`deadtime.margins`).
+
+        The denominator has the degree of the dead time in samples, too high for
+        reliable polynomial roots, so its zeros are counted by the argument
+        principle on the unit circle, after dividing out the integrator at ``z = 1``.
+        """
+        _, den = self._eq_polys()
+        return _zeros_inside_unit_disc(_trim(den))
+
+    def __repr__(self):
+        name = type(self).__name__
+        return f"{name}(d={self.model.d}, Ts={self.Ts:g})"
+
+
+class SmithPredictor(FilteredSmithPredictor):
+    """The Smith predictor (Fig. 1; Fig. 2 with ``F_r = 1``).
+
+    ``u = C(z)[F(z) r - y_p]`` with ``y_p = G_n u + (y - G_n z^{-d} u)``.
+    The model must not be unstable: the open-loop poles stay in the load
+    disturbance response (eq. 2.6), so an unstable one makes the loop
+    internally unstable. An integrating model is accepted (it is implemented
+    as Fig. 3 so the predictor itself stays bounded), but a load step then
+    leaves a steady-state error (Fig. 15).
+
+    Parameters are those of :class:`FilteredSmithPredictor` without ``Fr``.
+    """
+
+    def __init__(self, model, C, F=None, Ts=None):
+        model = _as_model(model, Ts)
+        a = _trim(model.a)
+        if a.size > 1:
+            pz = 1.0 / npoly.polyroots(a)
+            unstable = pz[np.abs(pz) > 1 + _UNIT]
+            if unstable.size:
+                raise ValueError(
+                    f"the Smith predictor cannot control an unstable model (poles {np.round(unstable, 6).tolist()} "
+                    "outside the unit circle appear in H_yq, eq. 2.6); use a FilteredSmithPredictor"
+                )
+        super().__init__(model, C, 1.0, F=F)
