@@ -212,3 +212,14 @@ def test_pid_controller_tracks_and_rejects_a_load():
     res = dt.simulate(P, ctrl, 60.0, r=dt.step(1.0, 1.0), q=dt.step(-0.2, 30.0))
     assert res.y[-1] == pytest.approx(1.0, abs=1e-3)
     assert np.max(res.y[res.t < 30]) < 1.1  # the reference filter keeps the overshoot small
+
+
+def test_printed_ms_and_delay_margins_of_section_3_2():
+    """Ms = 3.8 at T0 = 0.72 s and Ms = 1.9 at T0 = 1.78 s (IPDT, 3.2.2); shower Ms = 1.8, DM = 12 s (3.2.3)."""
+    P = dt.ipdt(1.0, 1.0)
+    assert_printed(dt.margins(dt.pid_from_fsp(P, 0.72), P).Ms, "3.8")
+    assert_printed(dt.margins(dt.pid_from_fsp(P, 1.78), P).Ms, "1.9")
+    shower = dt.fopdt(18.7, 13.7, 8.0)
+    m = dt.margins(dt.pid_from_fsp(shower, 8.0), shower)
+    assert_printed(m.Ms, "1.8")
+    assert_printed(m.DM, "12")

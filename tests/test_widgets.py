@@ -45,3 +45,33 @@ def test_sampling_figure_shows_the_discrete_model():
     cont, samples = ax.lines[0], ax.lines[1]
     np.testing.assert_allclose(samples.get_ydata(), np.interp(samples.get_xdata(), *cont.get_data()), atol=1e-9)
     assert len(sampling_explorer().children[0].children) == 2
+
+
+def test_fsp_figure_reports_the_margins_of_its_design():
+    from deadtime.widgets import fsp_explorer, fsp_figure
+
+    axes, m = fsp_figure(dt.ipdt(1.0, 1.0), T0=0.5)
+    ref = dt.margins(dt.fsp_tuning(dt.ipdt(1.0, 1.0), 0.5), dt.ipdt(1.0, 1.0))
+    assert m.DM == pytest.approx(ref.DM) and m.Ms == pytest.approx(ref.Ms)
+    assert f"DM = {ref.DM:.3f} s" in axes[0].get_title()
+    # the nominal FSP returns to the reference after the load step
+    y = axes[0].lines[1].get_ydata()
+    assert y[-1] == pytest.approx(1.0, abs=1e-3)
+    box = fsp_explorer()
+    assert [w.description for w in box.children[0].children] == ["T0 (s)", "L error"]
+    exact, beta = box.children[1].children
+    assert beta.disabled
+    exact.value = False
+    assert not beta.disabled
+
+
+def test_pid_fsp_figure_compares_the_two_designs():
+    from deadtime.widgets import pid_fsp_explorer, pid_fsp_figure
+
+    P = dt.fopdt(1.0, 1.0, 5.0)
+    axes, ms = pid_fsp_figure(P, T0=3.0)
+    assert ms["PID"].DM == pytest.approx(dt.margins(dt.pid_from_fsp(P, 3.0), P).DM)
+    labels = [line.get_label() for line in axes[0].lines[1:]]
+    assert labels[0].startswith("PID: Ms = ") and labels[1].startswith("FSP: Ms = ")
+    box = pid_fsp_explorer()
+    assert box.children[0].children[0].options[2] == "integrating"

@@ -14,11 +14,14 @@ import numpy as np
 from .controller import LinearController
 from .discretize import c2d
 from .indices import loop_response, margins
-from .plants import fopdt
+from .fsp import fsp_tuning
+from .pid import pid_from_fsp
+from .plants import DelayedTF, fopdt, ipdt, ufopdt
 from .simulate import simulate
 from .signals import step
 
-__all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer"]
+__all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
+           "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer"]
 
 
 def _pi(Kc, Ti):
@@ -143,3 +146,158 @@ def sampling_explorer(L=1.05, Ts=0.3):
 
     out = ipw.interactive_output(draw, {"L": sL, "Ts": sT})
     return ipw.VBox([ipw.HBox([sL, sT]), out])
+
+
+# ------------------------------------------------------------ FSP and PID
+_EXAMPLE_PLANTS = {
+    "stable, lag dominant": fopdt(1.0, 1.0, 0.2),
+    "stable, delay dominant": fopdt(1.0, 1.0, 5.0),
+    "integrating": ipdt(1.0, 1.0),
+    "unstable": ufopdt(1.0, 1.0, 1.0),
+}
+
+
+def _sim_window(L, T0):
+    """Reference at t = 1, a load step once the set-point transient is over, and the end time."""
+    t_load = 1.0 + L + 8.0 * T0 + 2.0 * L
+    return t_load, t_load + 2.0 * L + 10.0 * T0
+
+
+def fsp_figure(plant=None, T0=0.5, beta=None, delay_error=0.0, Ts=None, load=0.5, axes=None):
+    """The FSP of the T0 rule on ``plant`` with a load step, and its robustness readouts.
+
+    Parameters
+    ----------
+    plant : first-order model with dead time (default ``e^{-s}/s``, Fig. 15)
+    T0 : closed-loop time constant of the design (seconds)
+    beta : None for the exact filter (eqs. 2.9-2.10 with the pole removed), or a number
+    delay_error : relative error of the real dead time (0.1 = 10 % longer than the model's)
+    Ts : sampling period (default L/50)
+    load : amplitude of the load step
+
+    The title reports Ms and DM of the nominal loop (:func:`deadtime.margins`).
+    Returns the two axes and the :class:`~deadtime.Margins`.
+    """
+    import matplotlib.pyplot as plt
+
+    P = ipdt(1.0, 1.0) if plant is None else plant
+    design = fsp_tuning(P, T0) if beta is None else fsp_tuning(P, T0, beta=float(beta))
+    L = design.model.L
+    Ts = L / 50.0 if Ts is None else Ts
+    m = margins(design, P)
+    real = DelayedTF(P.num, P.den, L * (1.0 + delay_error))
+    t_load, t_end = _sim_window(L, T0)
+    res = simulate(real, design.controller(Ts), t_end, r=step(1.0, 1.0), q=step(load, t_load))
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    ax_y, ax_u = axes
+    y = np.clip(res.y, -2.0, 4.0)
+    ax_y.step(res.t, res.r, where="post", color="0.5", ls="--", lw=1, label="r")
+    ax_y.plot(res.t, y, label="y")
+    ax_y.axvline(t_load, color="tab:red", lw=0.8, ls=":", label="load step")
+    ax_u.step(res.t, res.u, where="post", color="tab:orange", label="u")
+    ax_y.set_ylim(-0.5, 2.5)
+    ax_y.set_ylabel("output")
+    ax_u.set_ylabel("control")
+    ax_u.set_xlabel("time (s)")
+    fr = "exact" if beta is None else f"{design.beta:.3g}"
+    state = "" if m.stable else "  (nominal loop unstable)"
+    err = f", dead-time error {delay_error:+.0%}" if delay_error else ""
+    ax_y.set_title(f"FSP, T0 = {T0:.3g} s, beta = {fr}{err}: Ms = {m.Ms:.2f}, DM = {m.DM:.3f} s{state}")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    return axes, m
+
+
+def fsp_explorer(plant=None, T0=0.5):
+    """Sliders over T0, the filter's beta (or the exact rule) and a dead-time error, redrawing :func:`fsp_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    P = ipdt(1.0, 1.0) if plant is None else plant
+    L = P.delay
+    sT0 = ipw.FloatSlider(value=T0, min=0.05 * L, max=3.0 * L, step=0.05 * L, description="T0 (s)",
+                          continuous_update=False)
+    exact = ipw.Checkbox(value=True, description="exact beta")
+    beta0 = fsp_tuning(P, T0).beta
+    sB = ipw.FloatSlider(value=beta0, min=0.0, max=max(4.0 * beta0, 1.0), step=0.05, description="beta (s)",
+                         continuous_update=False, disabled=True)
+    sE = ipw.FloatSlider(value=0.0, min=-0.3, max=0.3, step=0.02, description="L error", readout_format=".0%",
+                         continuous_update=False)
+
+    def on_exact(change):
+        sB.disabled = change["new"]
+
+    exact.observe(on_exact, names="value")
+
+    def draw(T0, use_exact, beta, err):
+        try:
+            fsp_figure(P, T0=T0, beta=None if use_exact else beta, delay_error=err)
+            plt.show()
+        except ValueError as exc:  # e.g. an unstable model with a manual beta
+            print(f"not available: {exc}")
+
+    out = ipw.interactive_output(draw, {"T0": sT0, "use_exact": exact, "beta": sB, "err": sE})
+    return ipw.VBox([ipw.HBox([sT0, sE]), ipw.HBox([exact, sB]), out])
+
+
+def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
+    """PID (eqs. 2.17-2.20) and FSP tuned with the same T0 on ``plant``: responses and Ms/DM of each.
+
+    The FSP uses the Padé-based filter for stable models (as the thesis's
+    comparison does) and the exact one otherwise. Returns the two axes and a
+    dict ``{"PID": Margins, "FSP": Margins}``.
+    """
+    import matplotlib.pyplot as plt
+
+    P = fopdt(1.0, 1.0, 0.2) if plant is None else plant
+    pid = pid_from_fsp(P, T0 if T0 is not None else P.delay)
+    T0 = pid.T0
+    stable = pid.model.kind == "stable"
+    fsp = fsp_tuning(P, T0, beta="pade" if stable else "exact")
+    L = pid.model.L
+    Ts = L / 50.0 if Ts is None else Ts
+    t_load, t_end = _sim_window(L, T0)
+    ms = {"PID": margins(pid, P), "FSP": margins(fsp, P)}
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    ax_y, ax_u = axes
+    ax_y.axhline(1.0, color="0.5", ls="--", lw=1)
+    for name, ctrl in (("PID", pid.controller(Ts)), ("FSP", fsp.controller(Ts))):
+        res = simulate(P, ctrl, t_end, r=step(1.0, 1.0), q=step(0.2 * np.sign(pid.model.K), t_load))
+        m = ms[name]
+        J = res.performance_index(t_r=1.0, t_p=t_load, L=L)
+        label = f"{name}: Ms = {m.Ms:.2f}, DM = {m.DM:.3f} s, J = {J:.3g}"
+        ax_y.plot(res.t, np.clip(res.y, -2, 4), label=label)
+        ax_u.step(res.t, np.clip(res.u, -50, 50), where="post", label=name)
+    ax_y.set_ylim(-0.3, 2.0)
+    ax_y.set_title(f"{P}, T0 = {T0:.3g} s (T0/L = {T0 / L:.2f})")
+    ax_y.set_ylabel("output")
+    ax_u.set_ylabel("control")
+    ax_u.set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    return axes, ms
+
+
+def pid_fsp_explorer(T0_over_L=1.0, case="stable, lag dominant"):
+    """A plant menu (the four normalised cases of sec. 3.1.1) and a T0/L slider, redrawing :func:`pid_fsp_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    menu = ipw.Dropdown(options=list(_EXAMPLE_PLANTS), value=case, description="plant")
+    sT = ipw.FloatSlider(value=T0_over_L, min=0.3, max=3.0, step=0.05, description="T0/L",
+                         continuous_update=False)
+
+    def draw(case, ratio):
+        P = _EXAMPLE_PLANTS[case]
+        try:
+            pid_fsp_figure(P, T0=ratio * P.delay)
+            plt.show()
+        except ValueError as exc:
+            print(f"not available: {exc}")
+
+    out = ipw.interactive_output(draw, {"case": menu, "ratio": sT})
+    return ipw.VBox([ipw.HBox([menu, sT]), out])
