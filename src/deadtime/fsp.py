@@ -257,7 +257,11 @@ class FSPDesign:
         return self.reference_filter(s) / self.robustness_filter(s)
 
     def _polys(self):
-        """``C_eq = n(s) / (a(s) + b(s) e^{-Ls})`` as polynomial coefficient arrays."""
+        """``C_eq = n(s) / (a(s) + b(s) e^{-Ls})`` as polynomial coefficient arrays (computed once)."""
+        key = (self.model, self.K, self.tau_i, self.beta, self.Tf)
+        cached = self.__dict__.get("_polys_cache")
+        if cached is not None and cached[0] == key:
+            return cached[1]
         m = self.model
         G = m.fast_model()
         if np.isinf(self.tau_i):
@@ -269,6 +273,7 @@ class FSPDesign:
         n = np.polymul(np.polymul(Cn, Nr), G.den)
         a = np.polyadd(np.polymul(np.polymul(Cd, Dr), G.den), np.polymul(CnGn, Dr))
         b = -np.polymul(CnGn, Nr)
+        self._polys_cache = (key, (n, a, b))
         return n, a, b
 
     def unstable_poles(self):
@@ -350,6 +355,8 @@ def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
             b = _beta_exact(m, T0)
         elif beta == "pade":
             b = _beta_pade(m, T0)
+            if m.kind == "integrating":
+                beta = "exact"  # the two rules coincide: beta = 2 T0 + L
         else:
             raise ValueError(f"beta must be 'exact', 'pade' or a number, got {beta!r}")
         rule = beta

@@ -408,6 +408,16 @@ class FilteredSmithPredictor(DiscreteController):
         return tuple(np.array(p) for p in self._Sp)
 
     @property
+    def C(self):
+        """The primary controller ``C(z)`` as (num, den) in powers of z^-1."""
+        return tuple(np.array(p) for p in self._Cp)
+
+    @property
+    def F(self):
+        """The reference filter ``F(z)`` as (num, den) in powers of z^-1 (None when ``F = 1``)."""
+        return None if self._Fp is None else tuple(np.array(p) for p in self._Fp)
+
+    @property
     def Fr(self):
         """``F_r(z)`` as (num, den) in powers of z^-1."""
         return tuple(np.array(p) for p in self._Frp)
