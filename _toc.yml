@@ -8,9 +8,15 @@ parts:
         sections:
           - file: book/dead_time/models
           - file: book/dead_time/judging
+  - caption: Dead-time compensators
+    chapters:
+      - file: book/dtc/smith
+      - file: book/dtc/pid_from_fsp
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time
+      - file: exercises/02_smith
+      - file: exercises/03_pid_from_fsp
   - caption: Appendix
     chapters:
       - file: book/errata
