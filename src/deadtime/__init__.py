@@ -13,6 +13,8 @@ Dead-time compensators and PID from the FSP
     :func:`robustness_filter`, :func:`fsp_tuning` (:class:`FSPDesign`),
     :func:`pid_from_fsp` (:class:`SeriesPID`, :class:`PIDController`),
     :func:`first_order_model`
+Predictive control
+    :class:`GPC`, :class:`DTCGPC`, :func:`diophantine`, :class:`QPInfeasible`
 Simulation
     :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`
 Indices
@@ -27,6 +29,7 @@ from .controller import Controller, DiscreteController, LinearController
 from .fsp import FirstOrderModel, FSPDesign, first_order_model, fsp_tuning
 from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
 from .pid import PIDController, SeriesPID, pid_from_fsp
+from .gpc import DTCGPC, GPC, QPInfeasible, diophantine
 from .signals import Signal, step
 from .simulate import Limits, SimResult, simulate
 from .indices import (
@@ -48,6 +51,7 @@ __all__ = [
     "FirstOrderModel", "FSPDesign", "first_order_model", "fsp_tuning",
     "FilteredSmithPredictor", "SmithPredictor", "robustness_filter",
     "PIDController", "SeriesPID", "pid_from_fsp",
+    "GPC", "DTCGPC", "QPInfeasible", "diophantine",
     "Signal", "step", "Limits", "SimResult", "simulate",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",

@@ -1,0 +1,585 @@
+"""Generalized predictive control with CARIMA models (thesis section 2.2.5) and DTC-GPC (2.2.6).
+
+The model is the :class:`~deadtime.DiscreteModel`
+``A(z^-1) y(k) = z^-d B(z^-1) u(k-1)`` with the CARIMA noise ``xi/Delta``
+(eq. 2.27, ``I = 1``). The controller predicts ``y(k+d+1) ... y(k+d+N)``:
+
+    y_hat = G du + f                                              (eq. 2.34)
+
+``G`` (``N x Nu``) holds the step response of ``B/A``; the free response
+``f = S y_1 + F u_1`` is linear in the last ``na + 1`` outputs
+``y_1 = [y(k), ..., y(k-na)]`` and the last ``d + nb`` increments
+``u_1 = [du(k-1), ..., du(k-d-nb)]`` (eq. 5.36 extended to a dead time).
+``S`` and ``F`` are computed by the prediction recursion of the model
+(Appendix A, corrected) and, independently, by the Diophantine equations
+(eqs. 2.29-2.32); tests check one against the other.
+
+The cost (eq. 2.26) is ``sum delta (y_hat - r)^2 + sum lam du^2``; its QP
+form has ``H = 2 (G' Q_delta G + Q_lam)`` (eq. 2.37). Without constraints the
+first move is linear (eqs. 2.38, 5.37-5.41):
+
+    du(k) = l_y . y_1 + l_u . u_1 + (sum v) r(k)
+
+which is a 2DOF controller and also a filtered Smith predictor (eqs.
+2.45-2.47, :meth:`GPC.fsp`). :class:`DTCGPC` keeps the GPC's primary
+controller and reference filter and lets the designer choose the predictor
+filter ``F_r`` (eq. 3.33 is an example). With ``limits`` both solve the QP of
+eqs. 2.40-2.44 at every sample with a dense active-set solver (DAQP by
+default; quadprog and cvxpy for comparison).
+"""
+
+from __future__ import annotations
+
+import numbers
+import warnings
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+
+from .controller import DiscreteController
+from .discretize import DiscreteModel
+from .simulate import Limits
+from .smith import FilteredSmithPredictor, _as_model, _zeros_inside_unit_disc
+
+__all__ = ["GPC", "DTCGPC", "diophantine", "QPInfeasible"]
+
+_SOLVERS = ("daqp", "quadprog", "cvxpy")
+
+
+class QPInfeasible(RuntimeWarning):
+    """The constrained GPC problem had no solution at some sample (see :class:`GPC`)."""
+
+
+# -------------------------------------------------------------- polynomials
+def _check_int(name, value, lo, hi=None):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if value < lo or (hi is not None and value > hi):
+        rng = f">= {lo}" if hi is None else f"in {lo} .. {hi}"
+        raise ValueError(f"{name} must be {rng}, got {value}")
+    return value
+
+
+def _weights(name, value, n, allow_zero):
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a number or a sequence of {n} numbers, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0) or (not allow_zero and np.any(arr == 0)):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
+    return arr
+
+
+def diophantine(a, j):
+    """``E_j``, ``F_j`` of ``1 = A~ E_j + z^-j F_j`` with ``A~ = Delta A`` (eq. 2.29).
+
+    ``a`` holds the coefficients of ``A(z^-1)`` (``a[0] = 1``), ``j >= 1``.
+    Returns ``(E_j, F_j)`` in ascending powers of ``z^-1``: ``E_j`` of degree
+    ``j - 1`` (the first ``j`` terms of ``1/A~``) and ``F_j`` of degree ``na``.
+
+    >>> E, F = diophantine([1.0, -0.9], 2)       # A = 1 - 0.9 z^-1
+    >>> E.round(6).tolist(), F.round(6).tolist()
+    ([1.0, 1.9], [2.71, -1.71])
+    """
+    j = _check_int("j", j, 1)
+    a = np.asarray(a, dtype=float)
+    at = npoly.polymul(a, [1.0, -1.0])
+    E = np.zeros(j)
+    rem = np.zeros(j + at.size)
+    rem[0] = 1.0
+    for i in range(j):  # long division of 1 by A~, one term at a time
+        E[i] = rem[i] / at[0]
+        rem[i:i + at.size] -= E[i] * at
+    F = rem[j:j + at.size - 1]
+    return E, F.copy()
+
+
+# ---------------------------------------------------------------------- GPC
+class GPC(DiscreteController):
+    """Generalized predictive controller for a model with dead time.
+
+    Parameters
+    ----------
+    model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
+        ``A y(k) = z^-d B u(k-1)``; a continuous plant is discretized with a ZOH.
+    N : int
+        Prediction horizon: the cost covers ``y(k+d+1) ... y(k+d+N)`` (``N1 = d+1``,
+        ``N2 = d+N``, section 2.2.4).
+    Nu : int
+        Control horizon, ``1 <= Nu <= N``.
+    lam : float or sequence of Nu floats
+        Weight of the control increments (``lambda >= 0``).
+    delta : float or sequence of N floats
+        Weight of the tracking errors (``> 0``; default 1).
+    limits : Limits, optional
+        Constraints of eq. 2.40: ``u`` (magnitude), ``du`` (increment), ``y``
+        (predicted output). Without limits the control law is the linear one.
+    soft_y : float, optional
+        Make the output limits soft: a slack ``eps >= 0`` widens them at a
+        cost ``soft_y * eps^2``. Use it when noise or modelling error can make
+        hard output limits impossible to meet.
+    solver : {"daqp", "quadprog", "cvxpy"}
+        QP solver for the constrained move (DAQP: a dense active-set solver
+        made for small QPs solved many times).
+    Ts : float, optional
+        Sampling period (taken from a discrete model).
+
+    Attributes
+    ----------
+    G : ndarray (N, Nu)
+        Step-response (dynamic) matrix of eq. 2.33.
+    H : ndarray (Nu, Nu)
+        ``2 (G' Q_delta G + Q_lambda)`` (eq. 2.37).
+    S, F : ndarray
+        Free response ``f = S y_1 + F u_1`` (``N x (na+1)`` and ``N x (d+nb)``).
+    K : ndarray (Nu, N)
+        Unconstrained gain: ``du = K (r - f)`` (eq. 2.38).
+    l_y, l_u, v : ndarray
+        Coefficients of the incremental law (eqs. 5.38-5.39).
+    infeasible : int
+        Samples of the last run at which the hard-constrained QP had no
+        solution. At such a sample the controller warns (:class:`QPInfeasible`,
+        once per run: "retune", as CSPS says) and applies the move of the same
+        QP without the output limits; if that also fails (it cannot when
+        ``u(k-1)`` is inside the magnitude limits), the unconstrained move
+        clipped to the increment and magnitude limits.
+    """
+
+    def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, limits=None, soft_y=None, solver="daqp", Ts=None):
+        model = _as_model(model, Ts)
+        super().__init__(model.Ts)
+        self.model = model
+        self.N = _check_int("N", N, 1)
+        self.Nu = _check_int("Nu", Nu, 1, self.N)
+        self.lam = _weights("lam", lam, self.Nu, allow_zero=True)
+        self.delta = _weights("delta", delta, self.N, allow_zero=False)
+        if limits is None:
+            limits = Limits()
+        if not isinstance(limits, Limits):
+            raise TypeError(f"limits must be a deadtime.Limits, got {type(limits).__name__}")
+        self.limits = limits
+        if soft_y is not None:
+            if isinstance(soft_y, bool) or not isinstance(soft_y, numbers.Real) or not np.isfinite(soft_y) \
+                    or soft_y <= 0:
+                raise ValueError(f"soft_y (weight of the output-limit slack) must be a finite number > 0, got {soft_y!r}")
+            soft_y = float(soft_y)
+        self.soft_y = soft_y
+        if solver not in _SOLVERS:
+            raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
+        self.solver = solver
+        self._design()
+        self.reset()
+
+    # ------------------------------------------------------------ design
+    def _design(self):
+        m = self.model
+        a, b, d = m.a, m.b, m.d
+        self.na, self.nb = a.size - 1, b.size - 1
+        N, Nu = self.N, self.Nu
+        self.a_tilde = npoly.polymul(a, [1.0, -1.0])
+        # step response of B/A: coefficients of B / A~
+        s = _series(b, self.a_tilde, N)
+        G = np.zeros((N, Nu))
+        for i in range(N):
+            for l in range(min(i + 1, Nu)):
+                G[i, l] = s[i - l]
+        self.G = G
+        self.S, self.F = self._free_matrices(d + N)
+        self.S, self.F = self.S[d:], self.F[d:]
+        Qd, Ql = np.diag(self.delta), np.diag(self.lam)
+        M = G.T @ Qd @ G + Ql
+        if np.linalg.cond(M) > 1e12:
+            raise ValueError("G' Q_delta G + Q_lambda is singular: use lam > 0 (or a model with b[0] != 0)")
+        self.H = 2.0 * M
+        self.K = np.linalg.solve(M, G.T @ Qd)
+        k1 = self.K[0]
+        self.l_y = -k1 @ self.S
+        self.l_u = -k1 @ self.F
+        self.v = k1.copy()
+
+    def _free_matrices(self, n):
+        """Rows 1..n of the prediction recursion (future increments set to zero).
+
+        ``y(k+i) = -sum_t a~_t y(k+i-t) + sum_m b_m du(k+i-d-1-m)``; each
+        prediction is a linear map of ``y_1`` (rows of ``S``) and of ``u_1``
+        (rows of ``F``); a past output ``y(k-s)`` is the unit vector ``e_s``.
+        """
+        m = self.model
+        at, b, d = self.a_tilde, m.b, m.d
+        ny, nu = self.na + 1, d + self.nb
+        S = np.zeros((n + ny, ny))   # row index i + na  <->  prediction of y(k+i)
+        F = np.zeros((n + ny, nu))
+        for s_ in range(ny):         # y(k - s_) = e_{s_}
+            S[self.na - s_, s_] = 1.0
+        for i in range(1, n + 1):
+            r = i + self.na
+            for t in range(1, at.size):
+                S[r] -= at[t] * S[r - t]
+                F[r] -= at[t] * F[r - t]
+            for mm in range(b.size):
+                p = d + 1 + mm - i   # du(k - p); p >= 1 is a past increment
+                if 1 <= p <= nu:
+                    F[r, p - 1] += b[mm]
+        return S[ny:], F[ny:]
+
+    # ------------------------------------------------------- predictions
+    def free_response(self, y_hist, du_hist):
+        """Free response ``f`` from ``y_1 = [y(k), ..., y(k-na)]`` and ``u_1 = [du(k-1), ..., du(k-d-nb)]``."""
+        return self.S @ np.asarray(y_hist, dtype=float) + self.F @ np.asarray(du_hist, dtype=float)
+
+    def free_response_diophantine(self, y_hist, du_hist):
+        """The same free response computed from the Diophantine equations (eqs. 2.29-2.32)."""
+        m = self.model
+        y_hist = np.asarray(y_hist, dtype=float)
+        du_hist = np.asarray(du_hist, dtype=float)
+        f = np.zeros(self.N)
+        for i in range(1, self.N + 1):
+            j = m.d + i
+            E, Fj = diophantine(m.a, j)
+            Gj = npoly.polymul(E, m.b)
+            acc = float(Fj @ y_hist[: Fj.size])
+            for mm in range(i, Gj.size):       # G_j du(k+i-1-m): past increments for m >= i
+                p = mm - i + 1
+                acc += Gj[mm] * du_hist[p - 1]
+            f[i - 1] = acc
+        return f
+
+    def predict(self, du_future, y_hist, du_hist):
+        """``y_hat = G du + f`` (eq. 2.34)."""
+        return self.G @ np.asarray(du_future, dtype=float) + self.free_response(y_hist, du_hist)
+
+    # ---------------------------------------------------------------- QP
+    def qp_data(self, f, r, u_prev):
+        """The QP of eq. 2.44 for the current sample: ``(H, q, A, lower, upper, n_slack)``.
+
+        ``min 1/2 x' H x + q' x  s.t.  lower <= A x <= upper``, ``x = [du; eps]``
+        (``eps`` only with ``soft_y``). Rows of ``A`` with both bounds infinite are
+        left out.
+        """
+        N, Nu = self.N, self.Nu
+        G = self.G
+        rvec = np.full(N, float(r)) if np.ndim(r) == 0 else np.asarray(r, dtype=float)
+        H = self.H.copy()
+        q = 2.0 * (f - rvec) @ np.diag(self.delta) @ G
+        lim = self.limits
+        rows, lo, hi = [], [], []
+        ns = 1 if (self.soft_y is not None and lim.y is not None) else 0
+        pad = np.zeros((Nu, ns))
+        if lim.du is not None:
+            rows.append(np.hstack([np.eye(Nu), pad]))
+            lo.append(np.full(Nu, lim.du[0]))
+            hi.append(np.full(Nu, lim.du[1]))
+        if lim.u is not None:
+            T = np.tril(np.ones((Nu, Nu)))
+            rows.append(np.hstack([T, pad]))
+            lo.append(np.full(Nu, lim.u[0] - u_prev))
+            hi.append(np.full(Nu, lim.u[1] - u_prev))
+        if lim.y is not None:
+            ylo, yhi = lim.y
+            if ns:
+                # ylo - eps <= G du + f <= yhi + eps, as two one-sided rows
+                rows.append(np.hstack([G, -np.ones((N, 1))]))
+                lo.append(np.full(N, -np.inf))
+                hi.append(yhi - f)
+                rows.append(np.hstack([G, np.ones((N, 1))]))
+                lo.append(ylo - f)
+                hi.append(np.full(N, np.inf))
+                rows.append(np.hstack([np.zeros((1, Nu)), np.ones((1, 1))]))
+                lo.append(np.zeros(1))
+                hi.append(np.full(1, np.inf))
+                H = np.block([[H, np.zeros((Nu, 1))], [np.zeros((1, Nu)), np.full((1, 1), 2.0 * self.soft_y)]])
+                q = np.concatenate([q, [0.0]])
+            else:
+                rows.append(G)
+                lo.append(ylo - f)
+                hi.append(yhi - f)
+        if rows:
+            A = np.vstack(rows)
+            lower, upper = np.concatenate(lo), np.concatenate(hi)
+            keep = np.isfinite(lower) | np.isfinite(upper)
+            A, lower, upper = A[keep], lower[keep], upper[keep]
+        else:
+            A, lower, upper = np.zeros((0, Nu + ns)), np.zeros(0), np.zeros(0)
+        return H, q, A, lower, upper, ns
+
+    def qp_problem(self, f, r, u_prev):
+        """The same QP as a cvxpy problem, written the way the lesson reads it; returns ``(problem, du)``."""
+        import cvxpy as cp
+
+        N, Nu = self.N, self.Nu
+        du = cp.Variable(Nu, name="du")
+        rvec = np.full(N, float(r)) if np.ndim(r) == 0 else np.asarray(r, dtype=float)
+        y_hat = self.G @ du + f                                   # eq. 2.34
+        cost = cp.sum(cp.multiply(self.delta, cp.square(y_hat - rvec))) + cp.sum(cp.multiply(self.lam, cp.square(du)))
+        cons = []
+        lim = self.limits
+        u = u_prev + cp.cumsum(du)                                # u(k+j) = u(k-1) + du(k) + ... + du(k+j)
+        if lim.du is not None:
+            cons += _cvx_bounds(du, lim.du)
+        if lim.u is not None:
+            cons += _cvx_bounds(u, lim.u)
+        if lim.y is not None:
+            if self.soft_y is not None:
+                eps = cp.Variable(nonneg=True, name="eps")
+                cost = cost + self.soft_y * cp.square(eps)
+                cons += _cvx_bounds(y_hat, (lim.y[0], lim.y[1]), slack=eps)
+            else:
+                cons += _cvx_bounds(y_hat, lim.y)
+        return cp.Problem(cp.Minimize(cost), cons), du
+
+    def solve_qp(self, f, r, u_prev, solver=None):
+        """The constrained move ``du`` (length ``Nu``) and a status string ("optimal" or "infeasible")."""
+        solver = self.solver if solver is None else solver
+        H, q, A, lower, upper, ns = self.qp_data(f, r, u_prev)
+        if solver == "daqp":
+            import daqp
+
+            x, _, flag, _ = daqp.solve(np.ascontiguousarray(H), np.ascontiguousarray(q), np.ascontiguousarray(A),
+                                       np.ascontiguousarray(upper), np.ascontiguousarray(lower),
+                                       np.zeros(upper.size, dtype=np.int32), primal_tol=1e-10)
+            if flag < 1:
+                return None, "infeasible"
+            return np.asarray(x)[: self.Nu], "optimal"
+        if solver == "quadprog":
+            import quadprog
+
+            C, bvec = [], []
+            for row, lo_, hi_ in zip(A, lower, upper):
+                if np.isfinite(lo_):
+                    C.append(row)
+                    bvec.append(lo_)
+                if np.isfinite(hi_):
+                    C.append(-row)
+                    bvec.append(-hi_)
+            C = np.array(C).T if C else np.zeros((H.shape[0], 0))
+            try:
+                x = quadprog.solve_qp(H, -q, C, np.array(bvec, dtype=float), 0)[0]
+            except ValueError:
+                return None, "infeasible"
+            return x[: self.Nu], "optimal"
+        import cvxpy as cp
+
+        prob, du = self.qp_problem(f, r, u_prev)
+        prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+        if prob.status not in ("optimal", "optimal_inaccurate"):
+            return None, "infeasible"
+        return np.asarray(du.value, dtype=float), "optimal"
+
+    # ----------------------------------------------------------- protocol
+    def reset(self):
+        self._yh = np.zeros(self.na + 1)
+        self._duh = np.zeros(self.F.shape[1])
+        self.u_prev = 0.0
+        self.infeasible = 0
+        self._warned = False
+        self.last_status = "unconstrained"
+        self._k = 0
+
+    def _history_for_prediction(self, y):
+        """Push y(k) and return (y_1, u_1) for the free response."""
+        yh = self._yh
+        yh[1:] = yh[:-1]
+        yh[0] = y
+        return yh, self._duh
+
+    def _constrained(self):
+        lim = self.limits
+        return lim.u is not None or lim.du is not None or lim.y is not None
+
+    def compute(self, r, y):
+        y1, u1 = self._history_for_prediction(float(y))
+        f = self.S @ y1 + self.F @ u1 if u1.size else self.S @ y1
+        if not self._constrained():
+            du = float(self.K[0] @ (r - f))
+            self.last_status = "unconstrained"
+        else:
+            du = self._constrained_move(f, r)
+        self._k += 1
+        return self.u_prev + du
+
+    def _constrained_move(self, f, r):
+        x, status = self.solve_qp(f, r, self.u_prev)
+        if x is not None:
+            self.last_status = status
+            return float(x[0])
+        self.infeasible += 1
+        if not self._warned:
+            warnings.warn(
+                f"GPC: the constrained problem has no solution at sample {self._k} (t = {self._k * self.Ts:g} s); "
+                "the move ignores the output limits where this happens. Retune: a larger N or lam, or soft output "
+                "limits (soft_y=...)", QPInfeasible, stacklevel=3)
+            self._warned = True
+        self.last_status = "infeasible"
+        relaxed = Limits(u=self.limits.u, du=self.limits.du)
+        saved, self.limits = self.limits, relaxed
+        try:
+            x, _ = self.solve_qp(f, r, self.u_prev) if (relaxed.u or relaxed.du) else (None, None)
+        finally:
+            self.limits = saved
+        if x is not None:
+            return float(x[0])
+        du = float(self.K[0] @ (r - f))
+        if self.limits.du is not None:
+            du = min(max(du, self.limits.du[0]), self.limits.du[1])
+        if self.limits.u is not None:
+            du = min(max(self.u_prev + du, self.limits.u[0]), self.limits.u[1]) - self.u_prev
+        return du
+
+    def update(self, u_applied):
+        du = float(u_applied) - self.u_prev
+        if self._duh.size:
+            self._duh[1:] = self._duh[:-1]
+            self._duh[0] = du
+        self.u_prev = float(u_applied)
+
+    # ------------------------------------------------------ linear forms
+    def two_dof(self):
+        """The unconstrained law as ``u = C(z)[F(z) r - y]`` (eqs. 5.40-5.41): ``(C, F)`` as (num, den) in z^-1."""
+        Ly = self.l_y
+        den = npoly.polymul([1.0, -1.0], np.concatenate([[1.0], -self.l_u]))
+        return (-Ly, den), (np.array([-self.v.sum()]), Ly)
+
+    def equivalent(self):
+        """The unconstrained GPC as a :class:`deadtime.LinearController` (2DOF, eqs. 5.40-5.41)."""
+        from .controller import LinearController
+
+        C, F = self.two_dof()
+        return LinearController(C, Ts=self.Ts, F=F)
+
+    def freqresp(self, w):
+        """Feedback part ``C(e^{jwTs})`` of the unconstrained law, so :func:`deadtime.margins` works."""
+        (num, den), _ = self.two_dof()
+        x = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
+        return npoly.polyval(x, num) / npoly.polyval(x, den)
+
+    def unstable_poles(self):
+        """Poles of the feedback part outside the unit circle."""
+        (_, den), _ = self.two_dof()
+        return _zeros_inside_unit_disc(den)
+
+    def fsp(self):
+        """The unconstrained GPC as a filtered Smith predictor (eqs. 2.45-2.47).
+
+        Primary controller and reference filter come from the GPC of the
+        delay-free model ``B/A`` (same ``N``, ``Nu``, weights); the predictor
+        filter ``F_r = sum_t l_yt F_{d+1-t} / sum_t l_yt z^{-(t-1)}`` uses the
+        Diophantine ``F_j`` of the model with its dead time (``F_0 = 1``,
+        ``F_{-m} = z^{-m}``).
+        """
+        C, F, Ly0 = self._primary()
+        d = self.model.d
+        num = np.zeros(max(self.na + 1, self.na + 1 + max(0, self.na - d)))
+        for t in range(1, self.na + 2):
+            j = d + 1 - t
+            if j >= 1:
+                Fj = diophantine(self.model.a, j)[1]
+            else:
+                Fj = np.zeros(1 - j)
+                Fj[-j] = 1.0
+            num = npoly.polyadd(num, Ly0[t - 1] * Fj)
+        return FilteredSmithPredictor(self.model, C, (num, Ly0), F=F)
+
+    def _primary(self):
+        """(C_FSP, F, L_y0) of eqs. 2.45-2.46 from the GPC of the delay-free model."""
+        m = self.model
+        g0 = GPC(DiscreteModel(m.b, m.a, 0, m.Ts), self.N, self.Nu, self.lam, self.delta)
+        C, F = g0.two_dof()
+        return C, F, g0.l_y
+
+    def __repr__(self):
+        lim = "" if not self._constrained() else f", limits={self.limits}"
+        return (f"{type(self).__name__}(N={self.N}, Nu={self.Nu}, lam={_fmt(self.lam)}, d={self.model.d}, "
+                f"Ts={self.Ts:g}{lim})")
+
+
+def _fmt(arr):
+    return f"{arr[0]:g}" if np.all(arr == arr[0]) else "[" + ", ".join(f"{v:g}" for v in arr) + "]"
+
+
+def _series(num, den, n):
+    """First ``n`` coefficients of the power series ``num(x)/den(x)``."""
+    out = np.zeros(n)
+    rem = np.zeros(n + den.size + num.size)
+    rem[: num.size] = num
+    for i in range(n):
+        out[i] = rem[i] / den[0]
+        rem[i:i + den.size] -= out[i] * den
+    return out
+
+
+def _cvx_bounds(expr, bounds, slack=None):
+    lo, hi = bounds
+    cons = []
+    if np.isfinite(lo):
+        cons.append(expr >= lo - (slack if slack is not None else 0))
+    if np.isfinite(hi):
+        cons.append(expr <= hi + (slack if slack is not None else 0))
+    return cons
+
+
+class DTCGPC(GPC):
+    """DTC-GPC: the GPC's primary controller and reference filter with a designer-chosen predictor filter.
+
+    The output predictions are those of the delay-free model driven by the
+    FSP prediction ``y_p = S u + F_r y`` (Fig. 3, eq. 2.7): ``y_p(k)``
+    estimates ``y(k+d)``, and the free response is that of the GPC for
+    ``B/A`` without dead time, started from ``y_p(k), ..., y_p(k-na)``. With
+    ``F_r`` of eq. 2.47 (:meth:`GPC.fsp`) the unconstrained law is the GPC's;
+    a slower ``F_r`` buys robustness and noise rejection, as in section 3.2.2
+    (eq. 3.33). Constraints are handled by the same QP.
+
+    Parameters are those of :class:`GPC` plus ``Fr``: the predictor filter
+    as (num, den) in z^-1, a number, or a python-control TF (continuous
+    ones are discretized by Tustin); it must satisfy the conditions of
+    :class:`deadtime.FilteredSmithPredictor` (unit static gain, and the
+    cancellation of the model's poles on or outside the unit circle).
+    """
+
+    def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, Fr, limits=None, soft_y=None, solver="daqp", Ts=None):
+        model = _as_model(model, Ts)
+        self._pred = FilteredSmithPredictor(model, 1.0, Fr)  # only its S and F_r are used
+        super().__init__(model, N, Nu, lam, delta, limits=limits, soft_y=soft_y, solver=solver)
+
+    def _design(self):
+        super()._design()
+        m = self.model
+        g0 = GPC(DiscreteModel(m.b, m.a, 0, m.Ts), self.N, self.Nu, self.lam, self.delta)
+        # free response of the delay-free model from the predicted outputs
+        self.S, self.F = g0.S, g0.F
+        self.l_y, self.l_u, self.v = g0.l_y, g0.l_u, g0.v
+        self.K = g0.K
+
+    @property
+    def Fr(self):
+        """The predictor filter ``F_r(z)`` as (num, den) in powers of z^-1."""
+        return self._pred.Fr
+
+    def reset(self):
+        super().reset()
+        self._pred._S.reset()
+        self._pred._Fr.reset()
+        self.y_p = 0.0
+
+    def _history_for_prediction(self, y):
+        self.y_p = self._pred._S.peek() + self._pred._Fr.step(y)
+        return super()._history_for_prediction(self.y_p)
+
+    def update(self, u_applied):
+        self._pred._S.step(float(u_applied))
+        super().update(u_applied)
+
+    def fsp(self):
+        """The unconstrained DTC-GPC as a :class:`deadtime.FilteredSmithPredictor` (same F_r)."""
+        C, F, _ = self._primary()
+        return FilteredSmithPredictor(self.model, C, self.Fr, F=F)
+
+    def two_dof(self):
+        """The unconstrained law as a 2DOF controller (``C_eq``, ``F_eq`` of the FSP form)."""
+        eq = self.fsp()
+        num, den = eq._eq_polys()
+        Nr, Dr = eq.Fr
+        Nf, Df = eq.F
+        return (num, den), (npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr))
