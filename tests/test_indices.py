@@ -252,3 +252,29 @@ def test_discrete_stability_agrees_with_closed_loop_poles(Kp, Ti, tau, L, kind, 
     worst = np.max(np.abs(poles))
     assume(abs(worst - 1) > 1e-3)
     assert dt.margins(Cd, P).stable == (worst < 1)
+
+
+def test_sampled_loop_delay_margin_against_simulation():
+    """Fast GPC on e^{-s}/s at Ts = 0.1 s: crossovers up to the Nyquist frequency.
+
+    PM/wc gives 0.067 s; the exact sampled-loop margin is 0.0833 s: a plant with 2 % less extra
+    dead time settles, one with 2 % more diverges.
+    """
+    P, Ts = dt.ipdt(1.0, 1.0), 0.1
+    g = dt.GPC(dt.c2d(P, Ts), N=9, Nu=1, lam=5.0)
+    estimate = dt.margins(g, P, exact_dm=False).DM
+    m = dt.margins(g, P)
+    assert estimate == pytest.approx(0.0672, abs=2e-4)
+    assert m.DM == pytest.approx(0.0833, abs=3e-4)
+    tails = []
+    for f in (0.98, 1.02):
+        res = dt.simulate(dt.ipdt(1.0, 1.0 + f * m.DM), g, 300.0, r=dt.step(1.0, 1.0))
+        tails.append(np.max(np.abs(res.y[-300:] - 1.0)))
+    assert tails[0] < 1e-3 < 0.1 < tails[1]
+
+
+def test_sampled_margin_equals_the_estimate_for_a_slow_loop():
+    P = dt.fopdt(1.0, 1.0, 1.0)
+    ctrl = dt.LinearController.from_continuous(control.tf([0.5, 0.5], [1, 0]), 0.05)
+    a, b = dt.margins(ctrl, P), dt.margins(ctrl, P, exact_dm=False)
+    assert a.DM == pytest.approx(b.DM, rel=2e-3)

@@ -223,3 +223,9 @@ def test_printed_ms_and_delay_margins_of_section_3_2():
     m = dt.margins(dt.pid_from_fsp(shower, 8.0), shower)
     assert_printed(m.Ms, "1.8")
     assert_printed(m.DM, "12")
+
+
+def test_pid_delay_margins_of_section_3_2_2():
+    P = dt.ipdt(1.0, 1.0)
+    assert_printed(dt.margins(dt.pid_from_fsp(P, 0.72), P).DM, "0.37")
+    assert_printed(dt.margins(dt.pid_from_fsp(P, 1.78), P).DM, "1.09")

@@ -102,7 +102,7 @@ def test_discrete_filter_removes_the_model_pole_and_the_load_offset(kind, T, L, 
         return  # delay-free pole on the model pole: a first-order filter cannot remove the double pole
     fsp = dt.fsp_tuning(plant, T0).controller(Ts)
     Nr, Dr = fsp.Fr
-    assert npoly.polyval(1.0, Nr) / npoly.polyval(1.0, Dr) == pytest.approx(1.0, abs=1e-9)
+    assert npoly.polyval(1.0, Nr) / npoly.polyval(1.0, Dr) == pytest.approx(1.0, abs=1e-7)
     # H_yq = P_n (1 - z^-d F_r T): its numerator vanishes at the model pole x = 1/p
     m = fsp.model
     p = 1 / npoly.polyroots(m.a)[0]

@@ -189,7 +189,7 @@ class Margins:
                 f"wc = {self.wc:.4g} rad/s, DM = {self.DM:.4g} s, GM = {self.GM:.3g}")
 
 
-def margins(controller, plant, w=None):
+def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
     """Ms, delay margin, phase margin and gain margin of the loop ``C P``.
 
     Parameters
@@ -215,6 +215,14 @@ def margins(controller, plant, w=None):
         the closed loop is already unstable. ``GM`` is the
         smallest ``1/|L|`` over phase crossovers (inf if none). All crossovers
         are listed in ``crossovers`` as ``(wc, PM)`` pairs.
+
+    For a discrete controller the rule ``PM/wc`` is only an estimate: a dead
+    time that is not a whole number of samples changes the sampled plant by
+    more than a phase shift (aliasing), which matters for crossovers close to
+    the Nyquist frequency. With ``exact_dm`` (default) the delay margin of a
+    sampled loop is refined: the extra dead time is added to the plant, the
+    loop is re-sampled exactly, and the estimate is iterated until the loop
+    reaches the stability boundary. ``exact_dm=False`` keeps the estimate.
     """
     _, dt, _, c_unstable = _controller_info(controller)
     grid = _default_grid(controller, plant) if w is None else np.sort(np.asarray(w, dtype=float))
@@ -230,7 +238,7 @@ def margins(controller, plant, w=None):
     i = int(np.argmax(S))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     w_Ms, Ms = grid[i], S[i]
-    if b > a:
+    if b > a and not _dm_only:
         res = minimize_scalar(lambda lw: -1.0 / abs(1.0 + Lfun(np.array([np.exp(lw)]))[0]),
                               bounds=(np.log(a), np.log(b)), method="bounded", options={"xatol": 1e-10})
         if -res.fun > Ms:
@@ -260,7 +268,7 @@ def margins(controller, plant, w=None):
     # Phase crossovers: L real and negative (imag changes sign with real part < 0).
     im = Lw.imag
     GM, wpc = np.inf, np.nan
-    for j in np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:])):
+    for j in ([] if _dm_only else np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:]))):
         if Lw[j].real >= 0 and Lw[j + 1].real >= 0:
             continue
         try:
@@ -275,8 +283,43 @@ def margins(controller, plant, w=None):
     stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
     if stable is False:
         DM = 0.0
+    elif dt and exact_dm and np.isfinite(DM) and DM > 0:
+        DM = _sampled_delay_margin(controller, P, DM, dt, w)
     return Margins(Ms=float(Ms), w_Ms=float(w_Ms), DM=DM, PM=float(PM), wc=float(wc), GM=float(GM),
                    wpc=float(wpc), crossovers=crossovers, stable=stable)
+
+
+def _sampled_delay_margin(controller, P, estimate, dt, w, rtol=1e-4):
+    """Smallest extra plant dead time that destabilises a sampled loop, from the PM/wc ``estimate``.
+
+    Each step adds the current estimate to the plant's dead time, re-samples
+    the loop exactly (``c2d`` handles fractional delays) and asks ``margins``
+    for the remaining estimate. Once a step lands on an unstable loop, the
+    boundary is bracketed and found by bisection to ``rtol`` (relative).
+    """
+    def check(extra):
+        return margins(controller, DelayedTF(P.num, P.den, P.delay + extra), w=w, exact_dm=False, _dm_only=True)
+
+    lo, step = 0.0, float(estimate)
+    hi = None
+    for _ in range(30):
+        m = check(lo + step)
+        if m.stable is not True:
+            hi = lo + step
+            break
+        lo += step
+        if not np.isfinite(m.DM) or m.DM <= rtol * lo:
+            return float(lo + (m.DM if np.isfinite(m.DM) else 0.0))
+        step = m.DM
+    if hi is None:
+        return float(lo)
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        if check(mid).stable is True:
+            lo = mid
+        else:
+            hi = mid
+    return float(0.5 * (lo + hi))
 
 
 def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
