@@ -235,3 +235,32 @@ def test_robust_gpc_of_section_3_2_2():
     assert m.stable is True
     assert round(m.Ms, 1) == 1.9
     assert round(m.DM, 2) == 0.93
+
+
+def test_appendix_a_as_printed_and_corrected():
+    """Eq. (A.3) with s_0j = 1 (as printed) gets the second column wrong; s_0j = [j == 1] fixes it.
+
+    A = 1 - 0.9 z^-1, d = 0: y(k+2) = 2.71 y(k) - 1.71 y(k-1).
+    """
+    model = dt.DiscreteModel(b=[0.1, 0.05], a=[1.0, -0.9], d=0, Ts=1.0)
+    g = GPC(model, N=4)
+    at = g.a_tilde
+    na = g.na
+
+    def recursion(s0):
+        S = [None, -at[1:]]                       # row 1: s_1j = -a~_j
+        for i in range(2, 5):
+            row = np.zeros(na + 1)
+            for k in range(1, na + 2):
+                prev = S[i - k] if i - k >= 1 else s0(i - k)
+                row += S[1][k - 1] * prev
+            S.append(row)
+        return np.array(S[1:])
+
+    printed = recursion(lambda m: np.ones(na + 1))
+    corrected = recursion(lambda m: np.eye(na + 1)[-m])   # y(k - m) is the unit vector e_m
+    assert g.S[:, 0] == pytest.approx(corrected[:, 0]) and g.S == pytest.approx(corrected)
+    assert g.S[1] == pytest.approx([2.71, -1.71])
+    assert printed[1] == pytest.approx([2.71, -2.61])     # the printed boundary condition
+    # (A.2): the first row of F multiplies du(k-1), so it holds b_1, not b_0 as printed
+    assert g.F[0] == pytest.approx([0.05])

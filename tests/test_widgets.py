@@ -75,3 +75,15 @@ def test_pid_fsp_figure_compares_the_two_designs():
     assert labels[0].startswith("PID: Ms = ") and labels[1].startswith("FSP: Ms = ")
     box = pid_fsp_explorer()
     assert box.children[0].children[0].options[2] == "integrating"
+
+
+def test_gpc_figure_reports_the_unconstrained_margins_and_respects_limits():
+    from deadtime.widgets import gpc_explorer, gpc_figure
+
+    axes, m = gpc_figure(N=30, Nu=1, lam=1250.0)
+    assert f"Ms = {m.Ms:.2f}" in axes[0].get_title() and round(m.Ms, 1) == 1.9
+    axes, _ = gpc_figure(N=9, Nu=1, lam=5.0, u_max=0.3, du_max=0.02)
+    u = axes[1].lines[0].get_ydata()
+    assert np.max(u) <= 0.3 + 1e-9 and np.max(np.abs(np.diff(u))) <= 0.02 + 1e-9
+    box = gpc_explorer()
+    assert [w.description for w in box.children[0].children] == ["N", "Nu", "lambda"]

@@ -17,11 +17,11 @@ from .indices import loop_response, margins
 from .fsp import fsp_tuning
 from .pid import pid_from_fsp
 from .plants import DelayedTF, fopdt, ipdt, ufopdt
-from .simulate import simulate
+from .simulate import Limits, simulate
 from .signals import step
 
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
-           "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer"]
+           "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer"]
 
 
 def _pi(Kc, Ti):
@@ -149,6 +149,17 @@ def sampling_explorer(L=1.05, Ts=0.3):
 
 
 # ------------------------------------------------------------ FSP and PID
+def _label_time_axes(axes):
+    """Labels, grid and legends of an (output, control) pair of time axes."""
+    ax_y, ax_u = axes
+    ax_y.set_ylabel("output")
+    ax_u.set_ylabel("control")
+    ax_u.set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+
+
 _EXAMPLE_PLANTS = {
     "stable, lag dominant": fopdt(1.0, 1.0, 0.2),
     "stable, delay dominant": fopdt(1.0, 1.0, 5.0),
@@ -273,12 +284,7 @@ def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
         ax_u.step(res.t, np.clip(res.u, -50, 50), where="post", label=name)
     ax_y.set_ylim(-0.3, 2.0)
     ax_y.set_title(f"{P}, T0 = {T0:.3g} s (T0/L = {T0 / L:.2f})")
-    ax_y.set_ylabel("output")
-    ax_u.set_ylabel("control")
-    ax_u.set_xlabel("time (s)")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+    _label_time_axes(axes)
     return axes, ms
 
 
@@ -301,3 +307,64 @@ def pid_fsp_explorer(T0_over_L=1.0, case="stable, lag dominant"):
 
     out = ipw.interactive_output(draw, {"case": menu, "ratio": sT})
     return ipw.VBox([ipw.HBox([menu, sT]), out])
+
+
+# ---------------------------------------------------------------------- GPC
+def gpc_figure(N=9, Nu=1, lam=5.0, u_max=None, du_max=None, plant=None, Ts=0.1, noise_var=0.0, axes=None):
+    """The GPC on ``plant`` (default ``e^{-s}/s``, section 3.2.2), optionally with limits on ``u`` and ``du``.
+
+    Reference step at 1 s, load step of -0.05 later. ``u_max``/``du_max``
+    (None: no limit) set symmetric-free limits ``u in [-0.1, u_max]`` and
+    ``du in [-du_max, du_max]``, planned by the GPC and enforced by the actuator.
+    The title reports Ms and DM of the unconstrained law. Returns the axes and
+    the :class:`~deadtime.Margins`.
+    """
+    import matplotlib.pyplot as plt
+
+    from .gpc import GPC
+
+    P = ipdt(1.0, 1.0) if plant is None else plant
+    lim = Limits(u=None if u_max is None else (-0.1, float(u_max)),
+                 du=None if du_max is None else (-float(du_max), float(du_max)))
+    model = c2d(P, Ts)
+    g = GPC(model, N=int(N), Nu=int(min(Nu, N)), lam=float(lam), limits=lim)
+    m = margins(GPC(model, N=int(N), Nu=int(min(Nu, N)), lam=float(lam)), P)
+    L = P.delay
+    t_load = 1.0 + 15.0 * max(L, Ts)
+    res = simulate(P, g, t_load + 12.0 * max(L, Ts), r=step(1.0, 1.0), q=step(-0.05, t_load), limits=lim,
+                   noise_var=noise_var, seed=1)
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    ax_y, ax_u = axes
+    ax_y.step(res.t, res.r, where="post", color="0.5", ls="--", lw=1, label="r")
+    ax_y.plot(res.t, np.clip(res.y, -2, 4), label="y")
+    ax_u.step(res.t, res.u_applied, where="post", color="tab:orange", label="u")
+    for v in (lim.u or ()):
+        ax_u.axhline(v, color="tab:red", lw=0.8, ls="-.")
+    ax_y.set_ylim(-0.3, 2.0)
+    state = "" if m.stable else " (unstable)"
+    ax_y.set_title(f"GPC N = {int(N)}, Nu = {int(min(Nu, N))}, lambda = {lam:g}: Ms = {m.Ms:.2f}, "
+                   f"DM = {m.DM:.3f} s{state}")
+    _label_time_axes(axes)
+    return axes, m
+
+
+def gpc_explorer(N=9, Nu=1, lam=5.0):
+    """Sliders over N, Nu, lambda and the limits on u and du, redrawing :func:`gpc_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    sN = ipw.IntSlider(value=N, min=1, max=40, description="N", continuous_update=False)
+    sNu = ipw.IntSlider(value=Nu, min=1, max=10, description="Nu", continuous_update=False)
+    sL = ipw.FloatLogSlider(value=lam, base=10, min=-1, max=4, step=0.1, description="lambda",
+                            continuous_update=False)
+    use = ipw.Checkbox(value=False, description="limits")
+    sU = ipw.FloatSlider(value=0.6, min=0.1, max=2.0, step=0.05, description="u max", continuous_update=False)
+    sD = ipw.FloatSlider(value=0.1, min=0.01, max=0.5, step=0.01, description="|du| max", continuous_update=False)
+
+    def draw(N, Nu, lam, use, u_max, du_max):
+        gpc_figure(N=N, Nu=min(Nu, N), lam=lam, u_max=u_max if use else None, du_max=du_max if use else None)
+        plt.show()
+
+    out = ipw.interactive_output(draw, {"N": sN, "Nu": sNu, "lam": sL, "use": use, "u_max": sU, "du_max": sD})
+    return ipw.VBox([ipw.HBox([sN, sNu, sL]), ipw.HBox([use, sU, sD]), out])
