@@ -278,3 +278,22 @@ def test_sampled_margin_equals_the_estimate_for_a_slow_loop():
     ctrl = dt.LinearController.from_continuous(control.tf([0.5, 0.5], [1, 0]), 0.05)
     a, b = dt.margins(ctrl, P), dt.margins(ctrl, P, exact_dm=False)
     assert a.DM == pytest.approx(b.DM, rel=2e-3)
+
+
+def test_per_sample_J_reproduces_the_scale_of_case_study_3_1_2():
+    """The thesis's J = 21.1 (PID) and 20.2 (FSP) match half the per-sample sum at Ts = 0.1 s.
+
+    Noise realisations differ, so the mean over five seeds is compared with a 10 % tolerance.
+    """
+    P = dt.DelayedTF([1.0], [1.0, 0.8, 1.0], 2.0)
+    Pm = dt.fopdt(1.0, 0.62, 2.7)
+    Ts = 0.1
+    ctrls = {"PID": dt.pid_from_fsp(Pm, 2.0).controller(Ts), "FSP": dt.fsp_tuning(Pm, 2.0, beta="pade").controller(Ts)}
+    for (name, c), printed in zip(ctrls.items(), (21.1, 20.2)):
+        Js = []
+        for seed in range(5):
+            res = dt.simulate(P, c, 100.0, r=dt.step(1.0, 1.0), q=dt.step(-0.2, 50.0), noise_var=0.02, seed=seed)
+            J = res.performance_index(t_r=1.0, t_p=50.0, L=2.7, per_sample=True)
+            assert J == pytest.approx(res.performance_index(t_r=1.0, t_p=50.0, L=2.7) / Ts)
+            Js.append(J)
+        assert np.mean(Js) == pytest.approx(printed, rel=0.1), name

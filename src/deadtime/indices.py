@@ -50,7 +50,7 @@ def _iae(t, e, a, b):
     return float(np.trapezoid(ee, tt))
 
 
-def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L):
+def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L, per_sample=False):
     """IAE-based performance index J (eq. 2.75).
 
     ``J = 1/2 [ int_{t_r+L}^{t_p} |r - y| dt + int_{t_p+2L}^{t_end} |r - y| dt ]``
@@ -63,6 +63,11 @@ def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L):
     should leave time for the output to settle.
 
     Pass a :class:`~deadtime.SimResult` or the arrays ``t``, ``r``, ``y``.
+
+    ``per_sample=True`` divides by the sampling period: half the *sum* of
+    ``|r - y|`` over the samples instead of the integral. The thesis's tables
+    appear to use that scale (at ``Ts = 0.1`` s it reproduces the printed
+    values of case study 3.1.2; see the errata page).
     """
     if result is not None:
         t, r, y = result.t, result.r, result.y
@@ -81,7 +86,10 @@ def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L):
         raise ValueError(f"t_r ({t_r}) must not come after t_p ({t_p})")
     if t_p + 2 * L > t[-1]:
         raise ValueError(f"the simulation ends at {t[-1]:g}, before t_p + 2L = {t_p + 2 * L:g}")
-    return 0.5 * (_iae(t, e, t_r + L, t_p) + _iae(t, e, t_p + 2 * L, t[-1]))
+    J = 0.5 * (_iae(t, e, t_r + L, t_p) + _iae(t, e, t_p + 2 * L, t[-1]))
+    if per_sample:
+        J /= float(np.mean(np.diff(t)))
+    return J
 
 
 # --------------------------------------------------------------------- loops

@@ -96,11 +96,11 @@ class SimResult:
     def saturated(self):
         return np.abs(self.u - self.u_applied) > 1e-12 * np.maximum(1.0, np.abs(self.u))
 
-    def performance_index(self, t_r, t_p, L):
+    def performance_index(self, t_r, t_p, L, per_sample=False):
         """IAE-based index J of eq. (2.75); see :func:`deadtime.performance_index`."""
         from .indices import performance_index
 
-        return performance_index(self, t_r=t_r, t_p=t_p, L=L)
+        return performance_index(self, t_r=t_r, t_p=t_p, L=L, per_sample=per_sample)
 
     def plot(self, axes=None, label=None, show_limits=True):
         """Output (top) and control (bottom) against time; returns the two axes."""
