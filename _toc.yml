@@ -12,11 +12,15 @@ parts:
     chapters:
       - file: book/dtc/smith
       - file: book/dtc/pid_from_fsp
+  - caption: Predictive control
+    chapters:
+      - file: book/mpc/gpc
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time
       - file: exercises/02_smith
       - file: exercises/03_pid_from_fsp
+      - file: exercises/04_gpc
   - caption: Appendix
     chapters:
       - file: book/errata

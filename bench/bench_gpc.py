@@ -2,7 +2,7 @@
 
 e^{-s}/s at Ts = 0.1 s, N = 10, Nu = 1, 2, 5, lambda = 5, with the magnitude, increment and
 output limits of section 3.2.2 active during the set-point change. Each solver runs the same
-closed loop (300 samples); the table gives the mean time per move of the whole controller
+closed loop (1000 samples, best of 7 runs; one run for cvxpy); the table gives the mean time per move of the whole controller
 (prediction + QP + bookkeeping) and its ratio to DAQP. The unconstrained linear law is listed for
 reference. Run:  python bench/bench_gpc.py
 """
@@ -15,7 +15,7 @@ import deadtime as dt
 LIMITS = dt.Limits(u=(-0.1, 0.6), du=(-0.1, 0.1), y=(0.0, 1.1))
 
 
-def per_move(ctrl, n=300, repeat=3):
+def per_move(ctrl, n=1000, repeat=7):
     P = dt.ipdt(1.0, 1.0)
     best = float("inf")
     for _ in range(repeat):
@@ -34,7 +34,7 @@ def main():
             g = dt.GPC(model, N=10, Nu=Nu, lam=5.0, limits=LIMITS, solver=solver)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", dt.QPInfeasible)
-                t = per_move(g, repeat=1 if solver == "cvxpy" else 3)
+                t = per_move(g, n=300, repeat=1) if solver == "cvxpy" else per_move(g)
             base = base or t
             print(f"{Nu:3d} {solver:>14s} {1e6 * t:12.1f} {t / base:14.1f}")
         t = per_move(dt.GPC(model, N=10, Nu=Nu, lam=5.0))
