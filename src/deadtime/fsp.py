@@ -276,6 +276,11 @@ class FSPDesign:
         self._polys_cache = (key, (n, a, b))
         return n, a, b
 
+    def characteristic_frequencies(self):
+        """Corner frequencies (rad/s) of the design's blocks, for the frequency grid of :func:`deadtime.margins`."""
+        times = [self.T0, self.Tf, abs(self.beta), self.tau_i, self.model.T, self.Tr or np.nan]
+        return [1.0 / t for t in times if np.isfinite(t) and t > 0]
+
     def unstable_poles(self):
         """Number of poles of ``C_eq`` in the open right half-plane.
 

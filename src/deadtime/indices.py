@@ -137,7 +137,9 @@ def _controller_info(controller):
     unstable = getattr(controller, "unstable_poles", 0)
     if callable(unstable):
         unstable = unstable()
-    return (lambda w: np.asarray(fr(np.asarray(w, dtype=float)), dtype=complex)), dt, [], int(unstable)
+    freqs = getattr(controller, "characteristic_frequencies", None)
+    freqs = [float(f) for f in freqs() if np.isfinite(f) and f > 0] if callable(freqs) else []
+    return (lambda w: np.asarray(fr(np.asarray(w, dtype=float)), dtype=complex)), dt, freqs, int(unstable)
 
 
 def _loop_function(controller, plant):
@@ -276,9 +278,12 @@ def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
     # Phase crossovers: L real and negative (imag changes sign with real part < 0).
     im = Lw.imag
     GM, wpc = np.inf, np.nan
-    for j in ([] if _dm_only else np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:]))):
-        if Lw[j].real >= 0 and Lw[j + 1].real >= 0:
-            continue
+    cand = [] if _dm_only else np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:]))
+    cand = [j for j in cand if not (Lw[j].real >= 0 and Lw[j + 1].real >= 0)]
+    # GM is set by the phase crossover with the largest |L|: refine the few largest on the grid
+    # (loops with a dead time have hundreds of phase crossovers at high frequency).
+    cand = sorted(cand, key=lambda j: -max(abs(Lw[j]), abs(Lw[j + 1])))[:8]
+    for j in cand:
         try:
             wp = brentq(lambda ww: Lfun(np.array([ww]))[0].imag, grid[j], grid[j + 1], xtol=1e-14, rtol=1e-12)
         except ValueError:

@@ -74,6 +74,11 @@ class SeriesPID:
         """``C_PID(jw)``, ``w`` in rad/s."""
         return self(1j * np.asarray(w, dtype=float))
 
+    def characteristic_frequencies(self):
+        """Corner frequencies (rad/s) of the PID, for the frequency grid of :func:`deadtime.margins`."""
+        times = [self.Ti, self.Td, self.alpha * self.Td]
+        return [1.0 / t for t in times if t > 0]
+
     def reference_filter(self, s):
         """``F(s)`` at complex ``s``."""
         s = np.asarray(s, dtype=complex)

@@ -124,7 +124,7 @@ class SimResult:
                             ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
         ax_y.set_ylabel("output")
         ax_u.set_ylabel("control")
-        ax_u.set_xlabel("time")
+        ax_u.set_xlabel("time (s)")
         for ax in axes:
             ax.grid(True, alpha=0.3)
             ax.legend(loc="best", fontsize="small")
