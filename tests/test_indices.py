@@ -297,3 +297,29 @@ def test_per_sample_J_reproduces_the_scale_of_case_study_3_1_2():
             assert J == pytest.approx(res.performance_index(t_r=1.0, t_p=50.0, L=2.7) / Ts)
             Js.append(J)
         assert np.mean(Js) == pytest.approx(printed, rel=0.1), name
+
+
+def test_sampled_stability_is_exact_near_slow_poles():
+    """The fast FSP of eq. 3.17 sampled at 10 ms has closed-loop poles within 1e-7 of z = 1.
+
+    The Nyquist count was inconclusive there; the characteristic polynomial's winding, refined
+    near the circle, says stable, and so does a long simulation.
+    """
+    P = dt.DelayedTF([1.0], [1.0, 0.8, 1.0], 2.0)
+    C = control.tf(75.13 * np.array([1.0, 2.03, 1.96]), [1.0, 26.96, 0.0])
+    Fr = control.tf(np.array([0.2, 0.2 * 11.16]) / (0.2 * 11.16 / 2.23), [1.0, 2.23])
+    fsp = dt.FilteredSmithPredictor(dt.c2d(P, 0.01), C, Fr, Ts=0.01)
+    assert dt.margins(fsp, P, exact_dm=False).stable is True
+    res = dt.simulate(P, fsp, 40.0, r=dt.step(1.0, 1.0))
+    assert abs(res.y[-1] - 1.0) < 1e-6
+
+
+def test_ideal_fsp_delay_margin_against_simulation():
+    """K = 20 FSP on e^{-s}/s at Ts = 5 ms: DM = 2.27 ms; 2.0 ms extra settles, 2.6 ms diverges."""
+    P = dt.ipdt(1.0, 1.0)
+    fsp = dt.fsp_tuning(P, 0.05).controller(0.005)
+    m = dt.margins(fsp, P)
+    assert m.DM == pytest.approx(2.27e-3, abs=5e-5)
+    tails = [np.max(np.abs(dt.simulate(dt.ipdt(1.0, 1.0 + dL), fsp, 40.0, r=1.0).y[-2000:] - 1.0))
+             for dL in (0.0020, 0.0026)]
+    assert tails[0] < 1e-3 and tails[1] > 1.0

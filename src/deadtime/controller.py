@@ -219,6 +219,10 @@ class LinearController(DiscreteController):
         """Feedback part ``C(e^{jwTs})``, ``w`` in rad/s."""
         return self._C.freqresp(w, self.Ts)
 
+    def feedback_polynomials(self):
+        """The feedback part ``C = num/den`` as coefficient arrays in powers of z^-1 (for exact stability tests)."""
+        return np.array(self._C.b), np.array(self._C.a)
+
     def unstable_poles(self):
         """Number of poles of the feedback part outside the unit circle (for the Nyquist count)."""
         a = np.asarray(self._C.a)

@@ -455,6 +455,10 @@ class GPC(DiscreteController):
         x = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
         return npoly.polyval(x, num) / npoly.polyval(x, den)
 
+    def feedback_polynomials(self):
+        """The feedback part of the unconstrained law as (num, den) in powers of z^-1."""
+        return self.two_dof()[0]
+
     def unstable_poles(self):
         """Poles of the feedback part outside the unit circle."""
         (_, den), _ = self.two_dof()

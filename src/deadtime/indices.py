@@ -293,13 +293,52 @@ def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
             GM, wpc = 1.0 / abs(Lp), float(wp)
     P = as_delayed_tf(plant)
     open_loop_unstable = int(np.sum(P.poles().real > 1e-9)) + c_unstable
-    stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
+    stable = _sampled_loop_stable(controller, P, dt) if dt else None
+    if stable is None:
+        stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
     if stable is False:
         DM = 0.0
     elif dt and exact_dm and np.isfinite(DM) and DM > 0:
         DM = _sampled_delay_margin(controller, P, DM, dt, w)
     return Margins(Ms=float(Ms), w_Ms=float(w_Ms), DM=DM, PM=float(PM), wc=float(wc), GM=float(GM),
                    wpc=float(wpc), crossovers=crossovers, stable=stable)
+
+
+def _sampled_loop_stable(controller, P, dt):
+    """Exact stability of a sampled loop from its characteristic polynomial, or None if unavailable.
+
+    With ``C = Nc/Dc`` and the ZOH model ``x^{d+1} B/A`` (``x = z^-1``), the closed-loop poles are the
+    zeros of ``Dc A + Nc x^{d+1} B``; they are counted inside the unit disc (in ``x``) by the winding
+    of that polynomial on the unit circle, which stays reliable at the high degrees a dead time
+    gives (polynomial roots would not).
+    """
+    polys = None
+    try:
+        import control
+    except ImportError:  # pragma: no cover
+        control = None
+    if control is not None and isinstance(controller, control.TransferFunction):
+        from .controller import _tf_z
+
+        polys = _tf_z(controller, "controller")
+    elif callable(getattr(controller, "feedback_polynomials", None)):
+        polys = controller.feedback_polynomials()
+    if polys is None:
+        return None
+    from numpy.polynomial import polynomial as npoly
+
+    from .smith import _zeros_inside_unit_disc
+
+    from .discretize import c2d
+
+    Nc, Dc = (np.asarray(p, dtype=float) for p in polys)
+    G = c2d(P, dt)
+    char = npoly.polyadd(npoly.polymul(Dc, G.a), npoly.polymul(Nc, G.num))
+    try:
+        n_in = _zeros_inside_unit_disc(char, strip_unit_roots=False)
+    except ValueError:   # a closed-loop pole on the unit circle: not asymptotically stable
+        return False
+    return n_in == 0
 
 
 def _sampled_delay_margin(controller, P, estimate, dt, w, rtol=1e-4):

@@ -219,23 +219,48 @@ def robustness_filter(model, C, Tf, *, cancel=None, order=None):
     return coef.real, Dr
 
 
-def _zeros_inside_unit_disc(p):
-    """Zeros of the polynomial ``p(x)`` with ``|x| < 1`` (poles outside the unit circle in z)."""
+def _zeros_inside_unit_disc(p, strip_unit_roots=True):
+    """Zeros of the polynomial ``p(x)`` with ``|x| < 1`` (poles outside the unit circle in z).
+
+    With ``strip_unit_roots`` the roots at ``x = 1`` and ``x = -1`` are divided out first (the
+    integrator of a controller is not an unstable pole); otherwise a root on the circle raises.
+    """
     p = _trim(p)
     scale = np.sum(np.abs(p))
-    for root in (1.0, -1.0):  # integrators and Nyquist-frequency poles sit on the circle
+    for root in ((1.0, -1.0) if strip_unit_roots else ()):  # integrators, Nyquist-frequency poles
         while p.size > 1 and abs(npoly.polyval(root, p)) < 1e-9 * scale:
             p, _ = npoly.polydiv(p, np.array([1.0, -1.0 / root]) * (-root))
             p = _trim(p)
     if p.size < 2:
         return 0
-    n = max(20000, 40 * p.size)
-    theta = np.linspace(0.0, 2 * np.pi, n + 1)
+    return _winding_on_unit_circle(p)
+
+
+def _winding_on_unit_circle(p, max_points=2_000_000):
+    """Winding number of ``p(e^{j theta})``, theta from 0 to 2 pi, with adaptive refinement.
+
+    Near a root close to the circle the phase turns by about pi over an arc as wide as the
+    root's distance from it; arcs where one step turns the phase by more than 0.5 rad are split
+    until none does, so roots very close to the circle (slow poles of sampled loops) are counted
+    right. A value that is exactly zero (a root on the circle) raises ``ValueError``.
+    """
+    theta = np.linspace(0.0, 2 * np.pi, max(4096, 16 * p.size) + 1)
     vals = npoly.polyval(np.exp(1j * theta), p)
-    if np.min(np.abs(vals)) < 1e-12 * scale:
-        raise ValueError("a pole of the equivalent controller lies on the unit circle")
-    winding = np.sum(np.angle(vals[1:] / vals[:-1])) / (2 * np.pi)
-    return int(round(winding))
+    for _ in range(60):
+        if np.any(vals == 0):
+            raise ValueError("a root lies on the unit circle")
+        step = np.angle(vals[1:] / vals[:-1])
+        bad = np.flatnonzero(np.abs(step) > 0.5)
+        if bad.size == 0:
+            return int(round(np.sum(step) / (2 * np.pi)))
+        if theta.size + 15 * bad.size > max_points:
+            break
+        extra = (theta[bad, None] + (theta[bad + 1] - theta[bad])[:, None] * np.arange(1, 16)[None, :] / 16).ravel()
+        theta = np.concatenate([theta, extra])
+        order = np.argsort(theta)
+        theta = theta[order]
+        vals = np.concatenate([vals, npoly.polyval(np.exp(1j * extra), p)])[order]
+    raise ValueError("a root lies on the unit circle (to the resolution of the count)")
 
 
 def _unique_with_multiplicity(poles, tol=1e-6):
@@ -401,6 +426,10 @@ class FilteredSmithPredictor(DiscreteController):
         num = npoly.polymul(npoly.polymul(Nc, Nr), Ds)
         den = npoly.polymul(Dr, npoly.polyadd(npoly.polymul(Dc, Ds), npoly.polymul(Nc, Ns)))
         return num, den
+
+    def feedback_polynomials(self):
+        """``C_eq = num/den`` (Fig. 5) in powers of z^-1, for exact stability tests of the sampled loop."""
+        return self._eq_polys()
 
     @property
     def S(self):
