@@ -122,13 +122,19 @@ class SimResult:
                     for v in lim:
                         if np.isfinite(v):
                             ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
-        ax_y.set_ylabel("output")
-        ax_u.set_ylabel("control")
-        ax_u.set_xlabel("time (s)")
-        for ax in axes:
-            ax.grid(True, alpha=0.3)
-            ax.legend(loc="best", fontsize="small")
+        label_time_axes(axes)
         return axes
+
+
+def label_time_axes(axes):
+    """Labels, grid and legends of an (output, control) pair of time axes (shared by the plots)."""
+    ax_y, ax_u = axes
+    ax_y.set_ylabel("output")
+    ax_u.set_ylabel("control")
+    ax_u.set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
 
 
 def _n_samples(t_end, Ts):

@@ -17,7 +17,7 @@ from .indices import loop_response, margins
 from .fsp import fsp_tuning
 from .pid import pid_from_fsp
 from .plants import DelayedTF, fopdt, ipdt, ufopdt
-from .simulate import Limits, simulate
+from .simulate import Limits, label_time_axes, simulate
 from .signals import step
 
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
@@ -149,16 +149,6 @@ def sampling_explorer(L=1.05, Ts=0.3):
 
 
 # ------------------------------------------------------------ FSP and PID
-def _label_time_axes(axes):
-    """Labels, grid and legends of an (output, control) pair of time axes."""
-    ax_y, ax_u = axes
-    ax_y.set_ylabel("output")
-    ax_u.set_ylabel("control")
-    ax_u.set_xlabel("time (s)")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
-
 
 _EXAMPLE_PLANTS = {
     "stable, lag dominant": fopdt(1.0, 1.0, 0.2),
@@ -208,16 +198,11 @@ def fsp_figure(plant=None, T0=0.5, beta=None, delay_error=0.0, Ts=None, load=0.5
     ax_y.axvline(t_load, color="tab:red", lw=0.8, ls=":", label="load step")
     ax_u.step(res.t, res.u, where="post", color="tab:orange", label="u")
     ax_y.set_ylim(-0.5, 2.5)
-    ax_y.set_ylabel("output")
-    ax_u.set_ylabel("control")
-    ax_u.set_xlabel("time (s)")
     fr = "exact" if beta is None else f"{design.beta:.3g}"
     state = "" if m.stable else "  (nominal loop unstable)"
     err = f", dead-time error {delay_error:+.0%}" if delay_error else ""
     ax_y.set_title(f"FSP, T0 = {T0:.3g} s, beta = {fr}{err}: Ms = {m.Ms:.2f}, DM = {m.DM:.3f} s{state}")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+    label_time_axes(axes)
     return axes, m
 
 
@@ -284,7 +269,7 @@ def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
         ax_u.step(res.t, np.clip(res.u, -50, 50), where="post", label=name)
     ax_y.set_ylim(-0.3, 2.0)
     ax_y.set_title(f"{P}, T0 = {T0:.3g} s (T0/L = {T0 / L:.2f})")
-    _label_time_axes(axes)
+    label_time_axes(axes)
     return axes, ms
 
 
@@ -345,7 +330,7 @@ def gpc_figure(N=9, Nu=1, lam=5.0, u_max=None, du_max=None, plant=None, Ts=0.1, 
     state = "" if m.stable else " (unstable)"
     ax_y.set_title(f"GPC N = {int(N)}, Nu = {int(min(Nu, N))}, lambda = {lam:g}: Ms = {m.Ms:.2f}, "
                    f"DM = {m.DM:.3f} s{state}")
-    _label_time_axes(axes)
+    label_time_axes(axes)
     return axes, m
 
 

@@ -30,6 +30,7 @@ nbclient).
 
 from __future__ import annotations
 
+from . import checks as _checks
 from .checks import (
     CheckResult,
     check,
@@ -42,14 +43,7 @@ from .checks import (
 )
 
 __all__ = [
-    "CheckResult",
-    "check",
-    "expect_close",
-    "expect_type",
-    "expect_array",
-    "summary",
-    "results",
-    "reset",
+    *_checks.__all__,
     "make_student_notebook",
     "generate_student_versions",
     "grade_submissions",
