@@ -305,11 +305,11 @@ class FSPDesign:
         return count
 
     # -------------------------------------------------------- implementation
-    def controller(self, Ts, **kwargs):
+    def controller(self, Ts):
         """The discrete FSP of Fig. 3 for :func:`deadtime.simulate` (see :meth:`FilteredSmithPredictor.from_design`)."""
         from .smith import FilteredSmithPredictor
 
-        return FilteredSmithPredictor.from_design(self, Ts, **kwargs)
+        return FilteredSmithPredictor.from_design(self, Ts)
 
     def __repr__(self):
         ti = "inf" if np.isinf(self.tau_i) else f"{self.tau_i:.4g}"

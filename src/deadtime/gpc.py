@@ -252,19 +252,19 @@ class GPC(DiscreteController):
         return self.G @ np.asarray(du_future, dtype=float) + self.free_response(y_hist, du_hist)
 
     # ---------------------------------------------------------------- QP
-    def qp_data(self, f, r, u_prev):
+    def qp_data(self, f, r, u_prev, limits=None):
         """The QP of eq. 2.44 for the current sample: ``(H, q, A, lower, upper, n_slack)``.
 
         ``min 1/2 x' H x + q' x  s.t.  lower <= A x <= upper``, ``x = [du; eps]``
         (``eps`` only with ``soft_y``). Rows of ``A`` with both bounds infinite are
-        left out.
+        left out. ``limits`` replaces the controller's own for this call.
         """
         N, Nu = self.N, self.Nu
         G = self.G
         rvec = np.full(N, float(r)) if np.ndim(r) == 0 else np.asarray(r, dtype=float)
         H = self.H.copy()
         q = 2.0 * (f - rvec) @ np.diag(self.delta) @ G
-        lim = self.limits
+        lim = self.limits if limits is None else limits
         rows, lo, hi = [], [], []
         ns = 1 if (self.soft_y is not None and lim.y is not None) else 0
         pad = np.zeros((Nu, ns))
@@ -305,7 +305,7 @@ class GPC(DiscreteController):
             A, lower, upper = np.zeros((0, Nu + ns)), np.zeros(0), np.zeros(0)
         return H, q, A, lower, upper, ns
 
-    def qp_problem(self, f, r, u_prev):
+    def qp_problem(self, f, r, u_prev, limits=None):
         """The same QP as a cvxpy problem, written the way the lesson reads it; returns ``(problem, du)``."""
         import cvxpy as cp
 
@@ -315,7 +315,7 @@ class GPC(DiscreteController):
         y_hat = self.G @ du + f                                   # eq. 2.34
         cost = cp.sum(cp.multiply(self.delta, cp.square(y_hat - rvec))) + cp.sum(cp.multiply(self.lam, cp.square(du)))
         cons = []
-        lim = self.limits
+        lim = self.limits if limits is None else limits
         u = u_prev + cp.cumsum(du)                                # u(k+j) = u(k-1) + du(k) + ... + du(k+j)
         if lim.du is not None:
             cons += _cvx_bounds(du, lim.du)
@@ -330,10 +330,10 @@ class GPC(DiscreteController):
                 cons += _cvx_bounds(y_hat, lim.y)
         return cp.Problem(cp.Minimize(cost), cons), du
 
-    def solve_qp(self, f, r, u_prev, solver=None):
+    def solve_qp(self, f, r, u_prev, solver=None, limits=None):
         """The constrained move ``du`` (length ``Nu``) and a status string ("optimal" or "infeasible")."""
         solver = self.solver if solver is None else solver
-        H, q, A, lower, upper, ns = self.qp_data(f, r, u_prev)
+        H, q, A, lower, upper, ns = self.qp_data(f, r, u_prev, limits)
         if solver == "daqp":
             import daqp
 
@@ -362,7 +362,7 @@ class GPC(DiscreteController):
             return x[: self.Nu], "optimal"
         import cvxpy as cp
 
-        prob, du = self.qp_problem(f, r, u_prev)
+        prob, du = self.qp_problem(f, r, u_prev, limits)
         prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
         if prob.status not in ("optimal", "optimal_inaccurate"):
             return None, "infeasible"
@@ -413,12 +413,9 @@ class GPC(DiscreteController):
                 "limits (soft_y=...)", QPInfeasible, stacklevel=3)
             self._warned = True
         self.last_status = "infeasible"
-        relaxed = Limits(u=self.limits.u, du=self.limits.du)
-        saved, self.limits = self.limits, relaxed
-        try:
-            x, _ = self.solve_qp(f, r, self.u_prev) if (relaxed.u or relaxed.du) else (None, None)
-        finally:
-            self.limits = saved
+        x = None
+        if self.limits.u is not None or self.limits.du is not None:
+            x, _ = self.solve_qp(f, r, self.u_prev, limits=Limits(u=self.limits.u, du=self.limits.du))
         if x is not None:
             return float(x[0])
         du = float(self.K[0] @ (r - f))
@@ -475,7 +472,7 @@ class GPC(DiscreteController):
         """
         C, F, Ly0 = self._primary()
         d = self.model.d
-        num = np.zeros(max(self.na + 1, self.na + 1 + max(0, self.na - d)))
+        num = np.zeros(1)
         for t in range(1, self.na + 2):
             j = d + 1 - t
             if j >= 1:
@@ -486,10 +483,18 @@ class GPC(DiscreteController):
             num = npoly.polyadd(num, Ly0[t - 1] * Fj)
         return FilteredSmithPredictor(self.model, C, (num, Ly0), F=F)
 
+    def _delay_free(self):
+        """The unconstrained GPC of ``B/A`` without the dead time (same horizons and weights), built once."""
+        g0 = self.__dict__.get("_g0")
+        if g0 is None:
+            m = self.model
+            g0 = GPC(DiscreteModel(m.b, m.a, 0, m.Ts), self.N, self.Nu, self.lam, self.delta)
+            self._g0 = g0
+        return g0
+
     def _primary(self):
         """(C_FSP, F, L_y0) of eqs. 2.45-2.46 from the GPC of the delay-free model."""
-        m = self.model
-        g0 = GPC(DiscreteModel(m.b, m.a, 0, m.Ts), self.N, self.Nu, self.lam, self.delta)
+        g0 = self._delay_free()
         C, F = g0.two_dof()
         return C, F, g0.l_y
 
@@ -548,13 +553,11 @@ class DTCGPC(GPC):
         super().__init__(model, N, Nu, lam, delta, limits=limits, soft_y=soft_y, solver=solver)
 
     def _design(self):
-        super()._design()
-        m = self.model
-        g0 = GPC(DiscreteModel(m.b, m.a, 0, m.Ts), self.N, self.Nu, self.lam, self.delta)
-        # free response of the delay-free model from the predicted outputs
-        self.S, self.F = g0.S, g0.F
-        self.l_y, self.l_u, self.v = g0.l_y, g0.l_u, g0.v
-        self.K = g0.K
+        # the predictions are those of the delay-free model started from y_p: its G (the same as
+        # with the dead time), free-response matrices and gains
+        g0 = self._delay_free()
+        for name in ("na", "nb", "a_tilde", "G", "H", "S", "F", "K", "l_y", "l_u", "v"):
+            setattr(self, name, getattr(g0, name))
 
     @property
     def Fr(self):
@@ -581,9 +584,11 @@ class DTCGPC(GPC):
         return FilteredSmithPredictor(self.model, C, self.Fr, F=F)
 
     def two_dof(self):
-        """The unconstrained law as a 2DOF controller (``C_eq``, ``F_eq`` of the FSP form)."""
-        eq = self.fsp()
-        num, den = eq._eq_polys()
-        Nr, Dr = eq.Fr
-        Nf, Df = eq.F
-        return (num, den), (npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr))
+        """The unconstrained law as a 2DOF controller (``C_eq``, ``F_eq`` of the FSP form), computed once."""
+        cached = self.__dict__.get("_two_dof")
+        if cached is None:
+            eq = self.fsp()
+            Nr, Dr = eq.Fr
+            Nf, Df = eq.F
+            cached = self._two_dof = (eq._eq_polys(), (npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr)))
+        return cached

@@ -95,7 +95,7 @@ def _split_poles(a):
     Au = np.real(npoly.polyfromroots(xr[bad])) if bad.any() else np.ones(1)
     # normalise A_u(0) = 1 (it is monic in x from polyfromroots: rescale)
     Au = Au / Au[0]
-    As, rem = npoly.polydiv(a, Au)
+    As = npoly.polydiv(a, Au)[0]
     return Au, _trim(As), 1.0 / xr[bad]
 
 
