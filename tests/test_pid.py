@@ -183,9 +183,11 @@ def test_refuses_nan_and_strings_for_T0():
             dt.pid_from_fsp(dt.fopdt(1, 1, 1), bad)
 
 
-def test_antiwindup_is_not_yet_available():
+def test_unknown_antiwindup_is_refused_by_name():
     with pytest.raises(ValueError, match="antiwindup"):
-        dt.pid_from_fsp(dt.ipdt(1, 1), 1.0).controller(0.1, antiwindup="ER")
+        dt.pid_from_fsp(dt.ipdt(1, 1), 1.0).controller(0.1, antiwindup="clamp")
+    with pytest.raises(ValueError, match="Tt"):
+        dt.pid_from_fsp(dt.ipdt(1, 1), 1.0).controller(0.1, antiwindup="ER", Tt=1.0)
 
 
 def test_series_pid_validates_its_parameters():

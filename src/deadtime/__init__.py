@@ -13,6 +13,10 @@ Dead-time compensators and PID from the FSP
     :func:`robustness_filter`, :func:`fsp_tuning` (:class:`FSPDesign`),
     :func:`pid_from_fsp` (:class:`SeriesPID`, :class:`PIDController`),
     :func:`first_order_model`
+Constraints
+    :class:`ConstraintMapping`, :func:`output_bounds`, :func:`control_interval`;
+    anti-windup is the ``antiwindup=`` option of the controllers
+    (:mod:`deadtime.antiwindup`)
 Predictive control
     :class:`GPC`, :class:`DTCGPC`, :func:`diophantine`, :class:`QPInfeasible`
 Simulation
@@ -30,8 +34,9 @@ from .fsp import FirstOrderModel, FSPDesign, first_order_model, fsp_tuning
 from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
 from .pid import PIDController, SeriesPID, pid_from_fsp
 from .gpc import DTCGPC, GPC, QPInfeasible, diophantine
+from .mapping import ConstraintMapping, control_interval, output_bounds
 from .signals import Signal, step
-from .simulate import Limits, SimResult, simulate
+from .simulate import Limits, SimResult, shade_active, simulate
 from .indices import (
     Margins,
     loop_response,
@@ -52,7 +57,8 @@ __all__ = [
     "FilteredSmithPredictor", "SmithPredictor", "robustness_filter",
     "PIDController", "SeriesPID", "pid_from_fsp",
     "GPC", "DTCGPC", "QPInfeasible", "diophantine",
-    "Signal", "step", "Limits", "SimResult", "simulate",
+    "ConstraintMapping", "output_bounds", "control_interval",
+    "Signal", "step", "Limits", "SimResult", "simulate", "shade_active",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",
 ]

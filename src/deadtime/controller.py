@@ -30,7 +30,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Controller", "DiscreteController", "LinearController", "DiscreteFilter"]
+__all__ = ["Controller", "DiscreteController", "LinearController", "DiscreteFilter", "PathOutputs"]
 
 
 @runtime_checkable
@@ -166,24 +166,52 @@ def _as_filter(obj, Ts, name):
     raise TypeError(f"{name} must be a discrete control.TransferFunction, a (num, den) pair in z^-1, or a number")
 
 
-class LinearController(DiscreteController):
-    """Fixed 2DOF discrete controller ``u = C(z) [F(z) r - y]``, without anti-windup.
+class PathOutputs:
+    """Mixin for controllers that run a :class:`deadtime.antiwindup.ControlPath` as ``self.path``."""
+
+    @property
+    def u_unconstrained(self):
+        """The law's control at the last sample, before the limits the controller enforces."""
+        return self.path.u_unconstrained
+
+    @property
+    def active_limit(self):
+        """The limit the last control sits on ("u_max", "du_min", "y_max", ...) or ""."""
+        return self.path.active_limit
+
+
+class LinearController(PathOutputs, DiscreteController):
+    """2DOF discrete controller ``u = C(z) [F(z) r - y]``, optionally with anti-windup and limits.
 
     Parameters
     ----------
     C : control.TransferFunction (discrete) or (num, den) in powers of z^-1
-        Feedback controller.
+        Feedback controller ``B_c/A_c`` (eq. 2.48).
     Ts : float
         Sampling period; taken from ``C.dt`` when ``C`` is a python-control TF.
     F : same types as ``C``, or a number, optional
         Reference prefilter (default 1).
+    antiwindup : None, "IA", "ER" or "RG"
+        Anti-windup scheme of section 2.3 (see :mod:`deadtime.antiwindup`).
+        ``None``: the controller ignores what the actuator applied, so under
+        saturation its integrator winds up. The schemes only act when the
+        applied control differs from the computed one (bumpless).
+    limits : Limits, optional
+        Limits the controller knows. Magnitude and rate limits make
+        ``compute`` return a control inside them (the actuator would clip it
+        anyway; :func:`deadtime.simulate` uses them as the actuator's limits
+        when it is given none). Output limits need ``mapping``.
+    mapping : ConstraintMapping, optional
+        Constraint mapping (section 3.2.1): the output limits become an
+        interval for ``u(k)`` at every sample (Algorithm 4).
 
-    The controller ignores what the actuator applied (``update`` does nothing):
-    under saturation its integrator winds up, which is what the anti-windup
-    chapter starts from.
+    After each ``compute``: ``u_unconstrained`` is the law's control before
+    any limit, ``active_limit`` names the limit the returned control sits
+    on ("u_max", "du_min", "y_max", ... or ""). ``path`` is the
+    :class:`deadtime.antiwindup.ControlPath` that runs filter, law and limits.
     """
 
-    def __init__(self, C, Ts=None, F=None):
+    def __init__(self, C, Ts=None, F=None, *, antiwindup=None, limits=None, mapping=None):
         if Ts is None:
             Ts = getattr(C, "dt", None)
             if Ts in (None, 0, True, False):
@@ -191,10 +219,29 @@ class LinearController(DiscreteController):
         super().__init__(Ts)
         self._C = _as_filter(C, self.Ts, "C")
         self._F = _as_filter(F, self.Ts, "F")
+        self._setup_constraints(antiwindup, limits, mapping, self._law_for(antiwindup))
+
+    def _law_for(self, antiwindup):
+        from .antiwindup import AntiWindupLaw
+
+        return AntiWindupLaw(self._C.b, self._C.a, antiwindup)
+
+    def _setup_constraints(self, antiwindup, limits, mapping, law):
+        from .antiwindup import ControlPath
+
+        F = None if self._F is None else (self._F.b, self._F.a)
+        self.path = ControlPath(law, F, limits, mapping)
+        self.antiwindup = law.scheme
+        self.limiter = self.path.limiter
+        self.limits = self.limiter.limits
+        self.mapping = mapping
 
     @classmethod
-    def from_continuous(cls, C, Ts, F=None, method="tustin"):
-        """Discretize continuous python-control controllers (Tustin by default, as CSPS does)."""
+    def from_continuous(cls, C, Ts, F=None, method="tustin", **kwargs):
+        """Discretize continuous python-control controllers (Tustin by default, as CSPS does).
+
+        Keyword arguments (``antiwindup``, ``limits``, ``mapping``) go to the constructor.
+        """
         import control
 
         def disc(obj, name):
@@ -204,16 +251,16 @@ class LinearController(DiscreteController):
                 raise TypeError(f"{name} must be a continuous control.TransferFunction")
             return control.sample_system(obj, Ts, method=method)
 
-        return cls(disc(C, "C"), Ts=Ts, F=disc(F, "F"))
+        return cls(disc(C, "C"), Ts=Ts, F=disc(F, "F"), **kwargs)
 
     def reset(self):
-        self._C.reset()
-        if self._F is not None:
-            self._F.reset()
+        self.path.reset()
 
     def compute(self, r, y):
-        rf = self._F.step(r) if self._F is not None else r
-        return self._C.step(rf - y)
+        return self.path.compute(r, y, y)
+
+    def update(self, u_applied):
+        self.path.update(u_applied)
 
     def freqresp(self, w):
         """Feedback part ``C(e^{jwTs})``, ``w`` in rad/s."""
@@ -228,3 +275,7 @@ class LinearController(DiscreteController):
         a = np.asarray(self._C.a)
         a = np.trim_zeros(a, "b")
         return int(np.sum(np.abs(np.roots(a)) > 1 + 1e-9)) if a.size > 1 else 0
+
+    def __repr__(self):
+        aw = "" if self.antiwindup is None else f", antiwindup={self.antiwindup!r}"
+        return f"{type(self).__name__}(Ts={self.Ts:g}{aw})"

@@ -305,11 +305,15 @@ class FSPDesign:
         return count
 
     # -------------------------------------------------------- implementation
-    def controller(self, Ts):
-        """The discrete FSP of Fig. 3 for :func:`deadtime.simulate` (see :meth:`FilteredSmithPredictor.from_design`)."""
+    def controller(self, Ts, antiwindup=None, *, limits=None, mapping=None):
+        """The discrete FSP of Fig. 3 for :func:`deadtime.simulate` (see :meth:`FilteredSmithPredictor.from_design`).
+
+        ``antiwindup`` ("IA", "ER", "RG" or None), ``limits`` and ``mapping``
+        are those of :class:`deadtime.FilteredSmithPredictor`.
+        """
         from .smith import FilteredSmithPredictor
 
-        return FilteredSmithPredictor.from_design(self, Ts)
+        return FilteredSmithPredictor.from_design(self, Ts, antiwindup=antiwindup, limits=limits, mapping=mapping)
 
     def __repr__(self):
         ti = "inf" if np.isinf(self.tau_i) else f"{self.tau_i:.4g}"

@@ -377,6 +377,9 @@ class GPC(DiscreteController):
         self._warned = False
         self.last_status = "unconstrained"
         self._k = 0
+        self._last_x = None
+        self.u_unconstrained = 0.0
+        self.active_limit = ""
 
     def _history_for_prediction(self, y):
         """Push y(k) and return (y_1, u_1) for the free response."""
@@ -392,16 +395,45 @@ class GPC(DiscreteController):
     def compute(self, r, y):
         y1, u1 = self._history_for_prediction(float(y))
         f = self.S @ y1 + self.F @ u1 if u1.size else self.S @ y1
+        du_uc = float(self.K[0] @ (r - f))
+        self.u_unconstrained = self.u_prev + du_uc
         if not self._constrained():
-            du = float(self.K[0] @ (r - f))
+            du = du_uc
             self.last_status = "unconstrained"
+            self.active_limit = ""
         else:
             du = self._constrained_move(f, r)
+            moved = abs(du - du_uc) > 1e-9 * max(1.0, abs(du_uc))
+            self.active_limit = self._active(du, f) if moved else ""
         self._k += 1
         return self.u_prev + du
 
+    def _active(self, du, f):
+        """The limit the first move sits on ("" if none): magnitude, then rate, then predicted output."""
+        lim = self.limits
+        u = self.u_prev + du
+        tol = 1e-7
+        if lim.u is not None:
+            if u >= lim.u[1] - tol * max(1.0, abs(lim.u[1])):
+                return "u_max"
+            if u <= lim.u[0] + tol * max(1.0, abs(lim.u[0])):
+                return "u_min"
+        if lim.du is not None:
+            if du >= lim.du[1] - tol * max(1.0, abs(lim.du[1])):
+                return "du_max"
+            if du <= lim.du[0] + tol * max(1.0, abs(lim.du[0])):
+                return "du_min"
+        if lim.y is not None and self._last_x is not None:
+            y_hat = self.G @ self._last_x + f
+            if np.max(y_hat) >= lim.y[1] - 1e-6 * max(1.0, abs(lim.y[1])):
+                return "y_max"
+            if np.min(y_hat) <= lim.y[0] + 1e-6 * max(1.0, abs(lim.y[0])):
+                return "y_min"
+        return ""
+
     def _constrained_move(self, f, r):
         x, status = self.solve_qp(f, r, self.u_prev)
+        self._last_x = x
         if x is not None:
             self.last_status = status
             return float(x[0])

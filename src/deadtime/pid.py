@@ -96,27 +96,63 @@ class SeriesPID:
         F = None if self.Tr is None else control.tf([self.Tr, 1.0], [self.Ti, 1.0])
         return C, F
 
+    def parallel(self):
+        """The same PID in parallel form ``Kp + Ki/s + Kd s/(Tf s + 1)`` (eq. 2.52 before sampling).
+
+        Returns a dict with ``Kp``, ``Ki``, ``Kd`` and ``Tf = alpha Td`` (the
+        derivative filter time; eq. 2.52 calls it alpha). The conversion is
+        exact: both forms have the same transfer function. ``Kd`` is negative
+        when ``alpha > 1`` makes the "derivative" part a lag.
+        """
+        tau = self.alpha * self.Td
+        Ki = self.kc / self.Ti
+        Kp = self.kc * (self.Ti + self.Td - tau) / self.Ti
+        Kd = self.kc * self.Td - Kp * tau
+        return {"Kp": Kp, "Ki": Ki, "Kd": Kd, "Tf": tau}
+
     # ---------------------------------------------------------- discretized
-    def controller(self, Ts, antiwindup=None):
+    def controller(self, Ts, antiwindup=None, *, limits=None, mapping=None, Tt=None):
         """A discrete 2DOF controller ``u = C(z)[F(z) r - y]``, both blocks by Tustin's method.
 
         Parameters
         ----------
         Ts : float
             Sampling period (seconds).
-        antiwindup : None
-            Only ``None`` (no anti-windup) in this version; the anti-windup
-            chapter adds the strategies of section 2.3.
+        antiwindup : None, "IA", "BC", "ER" or "RG"
+            Anti-windup scheme (section 2.3, :mod:`deadtime.antiwindup`).
+            "BC" runs the PID in parallel form (:meth:`parallel`, each part
+            by Tustin, so the unsaturated law is unchanged) with
+            back-calculation of the integral part.
+        limits : Limits, optional
+            Limits the controller enforces itself (see :class:`deadtime.LinearController`).
+        mapping : int or ConstraintMapping, optional
+            Constraint mapping (section 3.2.1) for the output limits in
+            ``limits``; an integer ``N`` builds it on the design model
+            (``pid_from_fsp`` records it) with horizon ``N``.
+        Tt : float, optional
+            Tracking time of back-calculation (default ``sqrt(Ti Td)``, or
+            ``Ti`` for a PI, after Åström and Hägglund).
         """
-        if antiwindup is not None:
-            raise ValueError(f"antiwindup must be None (no anti-windup strategies yet), got {antiwindup!r}")
         import control
 
+        from .antiwindup import check_scheme
+
+        antiwindup = check_scheme(antiwindup)
+        if Tt is not None and antiwindup != "BC":
+            raise ValueError("Tt (tracking time) is a parameter of back-calculation: use it with antiwindup='BC'")
         C, F = self.tf()
         Ts = _check_positive("Ts", Ts)
         Cz = control.sample_system(C, Ts, method="tustin")
         Fz = None if F is None else control.sample_system(F, Ts, method="tustin")
-        return PIDController(self, Cz, Ts, Fz)
+        if mapping is not None and not hasattr(mapping, "bounds"):
+            from .mapping import ConstraintMapping
+
+            model = getattr(self, "model", None)
+            if model is None:
+                raise ValueError("mapping=N needs the design model (a PID from pid_from_fsp); otherwise pass "
+                                 "mapping=ConstraintMapping(model, N)")
+            mapping = ConstraintMapping(model.plant(), mapping, Ts=Ts)
+        return PIDController(self, Cz, Ts, Fz, antiwindup=antiwindup, limits=limits, mapping=mapping, Tt=Tt)
 
     def __repr__(self):
         tr = "" if self.Tr is None else f", Tr={self.Tr:.4g}"
@@ -127,14 +163,32 @@ class PIDController(LinearController):
     """A :class:`SeriesPID` discretized by Tustin's method (see :meth:`SeriesPID.controller`).
 
     ``pid`` holds the continuous design; ``C`` and ``F`` the discrete blocks
-    as python-control transfer functions in ``z``.
+    as python-control transfer functions in ``z``. With ``antiwindup="BC"``
+    the law is a :class:`deadtime.antiwindup.BackCalculationPID` (``law``).
     """
 
-    def __init__(self, pid, C, Ts, F=None):
-        super().__init__(C, Ts=Ts, F=F)
+    def __init__(self, pid, C, Ts, F=None, *, antiwindup=None, limits=None, mapping=None, Tt=None):
         self.pid = pid
+        self._Tt = Tt
+        super().__init__(C, Ts=Ts, F=F, antiwindup=antiwindup, limits=limits, mapping=mapping)
         self.C = C
         self.F = F
+
+    def _law_for(self, antiwindup):
+        if antiwindup == "BC":
+            from .antiwindup import BackCalculationPID
+
+            pid = self.pid
+            Tt = self._Tt
+            if Tt is None:        # Astrom and Hagglund's rule on the series times
+                Tt = np.sqrt(pid.Ti * pid.Td) if pid.Td > 0 else pid.Ti
+            return BackCalculationPID(**pid.parallel(), Ts=self.Ts, Tt=Tt, method="tustin")
+        return super()._law_for(antiwindup)
+
+    @property
+    def law(self):
+        """The running law (an AntiWindupLaw, or a BackCalculationPID with ``antiwindup="BC"``)."""
+        return self.path.law
 
 
 def pid_from_fsp(plant, T0, *, Tr=None):

@@ -14,6 +14,7 @@ Signal flow at sample ``k`` (time ``t_k = k*Ts``)::
     u(k)      = controller.compute(r(k), y_meas(k))
     u_a(k)    = actuator(u(k))               (Limits.u and Limits.du)
     controller.update(u_a(k))
+    active(k) = the limit that set u_a(k)    ("u_max", "du_min", "y_max", ... or "")
     plant input on [t_k, t_k+1) = u_a(k) + q(k)   (q: load disturbance)
 """
 
@@ -28,7 +29,7 @@ from .discretize import _check_ts, zoh_state_space
 from .plants import as_delayed_tf
 from .signals import as_signal_array
 
-__all__ = ["Limits", "SimResult", "simulate"]
+__all__ = ["Limits", "SimResult", "simulate", "shade_active"]
 
 
 def _pair(value, name):
@@ -72,9 +73,18 @@ class SimResult:
     """Closed-loop trajectories, one value per sample.
 
     ``t``, ``r``, ``y`` (true plant output), ``y_meas`` (what the controller
-    saw), ``u`` (wanted by the controller), ``u_applied`` (after the
-    actuator), ``q`` (load disturbance); ``saturated`` is True where the
-    actuator changed the wanted control.
+    saw), ``u`` (what the controller sent), ``u_applied`` (after the
+    actuator), ``q`` (load disturbance).
+
+    ``u_unconstrained`` is what the controller's law wanted before the limits
+    it enforces itself (a GPC's unconstrained move, a PID's output before
+    constraint mapping); it equals ``u`` for controllers that enforce none.
+    ``active`` names, per sample, the limit that set ``u_applied``: the
+    actuator's ("u_min", "u_max", "du_min", "du_max") when it changed ``u``,
+    otherwise the one the controller reports (its ``active_limit``, which
+    can also be "y_min"/"y_max"), or "" when none did. ``saturated`` is True
+    where the actuator changed the control; ``constrained`` where any limit
+    was active.
     """
 
     t: np.ndarray
@@ -86,15 +96,34 @@ class SimResult:
     q: np.ndarray
     Ts: float
     limits: Limits = field(default_factory=Limits)
+    u_unconstrained: np.ndarray | None = None
+    active: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.u_unconstrained is None:
+            self.u_unconstrained = self.u.copy()
+        if self.active is None:
+            self.active = np.where(self.saturated, "u", "").astype("<U6")
 
     def __repr__(self):
-        sat = 100.0 * np.mean(self.saturated)
+        act = 100.0 * np.mean(self.constrained)
         return (f"SimResult({self.t.size} samples, Ts={self.Ts:g}, t_end={self.t[-1]:g}, "
-                f"y(end)={self.y[-1]:.4g}, u(end)={self.u_applied[-1]:.4g}, saturated {sat:.0f} % of samples)")
+                f"y(end)={self.y[-1]:.4g}, u(end)={self.u_applied[-1]:.4g}, a limit active {act:.0f} % of samples)")
 
     @property
     def saturated(self):
+        """True where the actuator changed the control the controller sent."""
         return np.abs(self.u - self.u_applied) > 1e-12 * np.maximum(1.0, np.abs(self.u))
+
+    @property
+    def constrained(self):
+        """True where a limit (the actuator's or one the controller enforces) set the applied control."""
+        return self.active != ""
+
+    def active_fraction(self):
+        """Share of the samples at which each limit was active, as a dict (only the limits that were)."""
+        names, counts = np.unique(self.active[self.constrained], return_counts=True)
+        return {str(n): float(c) / self.t.size for n, c in zip(names, counts)}
 
     def performance_index(self, t_r, t_p, L, per_sample=False):
         """IAE-based index J of eq. (2.75); see :func:`deadtime.performance_index`."""
@@ -102,8 +131,12 @@ class SimResult:
 
         return performance_index(self, t_r=t_r, t_p=t_p, L=L, per_sample=per_sample)
 
-    def plot(self, axes=None, label=None, show_limits=True):
-        """Output (top) and control (bottom) against time; returns the two axes."""
+    def plot(self, axes=None, label=None, show_limits=True, shade=False):
+        """Output (top) and control (bottom) against time; returns the two axes.
+
+        ``shade=True`` shades the samples at which a limit was active on the
+        control axis (:func:`shade_active`).
+        """
         import matplotlib.pyplot as plt
 
         if axes is None:
@@ -113,9 +146,12 @@ class SimResult:
             ax_y.step(self.t, self.r, where="post", color="0.5", ls="--", lw=1, label="r")
         ax_y.plot(self.t, self.y, label=label or "y")
         (line,) = ax_u.step(self.t, self.u_applied, where="post", label=(label or "u") + " applied")
-        if np.any(self.saturated):
-            ax_u.step(self.t, self.u, where="post", color=line.get_color(), ls=":", lw=1,
+        wanted = self.u_unconstrained
+        if np.any(np.abs(wanted - self.u_applied) > 1e-12 * np.maximum(1.0, np.abs(wanted))):
+            ax_u.step(self.t, wanted, where="post", color=line.get_color(), ls=":", lw=1,
                       label=(label or "u") + " wanted")
+        if shade:
+            shade_active(ax_u, self)
         if show_limits:
             for ax, lim in ((ax_u, self.limits.u), (ax_y, self.limits.y)):
                 if lim is not None:
@@ -124,6 +160,30 @@ class SimResult:
                             ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
         label_time_axes(axes)
         return axes
+
+
+_SHADE = {"u": "tab:red", "du": "tab:orange", "y": "tab:purple"}
+
+
+def shade_active(ax, res, alpha=0.15):
+    """Shade, on ``ax``, the samples of a :class:`SimResult` at which a limit was active.
+
+    Magnitude limits in red, rate limits in orange, output limits (enforced
+    by the controller) in purple; one legend entry per kind that occurs.
+    """
+    kinds = np.array([a.split("_")[0] for a in res.active])
+    t, Ts = res.t, res.Ts
+    for kind, color in _SHADE.items():
+        on = kinds == kind
+        if not on.any():
+            continue
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+        first = True
+        for a, b in zip(edges[::2], edges[1::2]):
+            ax.axvspan(t[a], t[b - 1] + Ts, color=color, alpha=alpha, lw=0,
+                       label=f"{kind} limit active" if first else None)
+            first = False
+    return ax
 
 
 def label_time_axes(axes):
@@ -166,7 +226,8 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         Seed of the noise generator (set it for repeatable results).
     limits : Limits, optional
         Actuator magnitude (``u``) and rate (``du``) limits; ``y`` limits are
-        only recorded.
+        only recorded. Default: the controller's own ``limits`` (the limits it
+        was told about are those of the actuator), or none.
 
     Returns
     -------
@@ -189,7 +250,9 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
             or noise_var < 0:
         raise ValueError(f"noise_var must be a finite number >= 0, got {noise_var!r}")
     if limits is None:
-        limits = Limits()
+        limits = getattr(controller, "limits", None)
+        if not isinstance(limits, Limits):
+            limits = Limits()
     elif not isinstance(limits, Limits):
         raise TypeError(f"limits must be a deadtime.Limits, got {type(limits).__name__}")
 
@@ -218,6 +281,10 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
     y = np.empty(n)
     u_w = np.empty(n)
     u_a = np.empty(n)
+    u_unc = np.empty(n)
+    active = [""] * n
+    reports = hasattr(controller, "active_limit")
+    wants = hasattr(controller, "u_unconstrained")
     w = np.zeros(n)  # plant input u_a + q, per sample
     if hasattr(controller, "reset"):
         controller.reset()
@@ -238,10 +305,20 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
             raise TypeError(f"controller.compute returned {type(uk).__name__} at sample {k}; expected a number")
         if not np.isfinite(uk):
             raise ValueError(f"controller.compute returned {uk} at sample {k} (t = {t[k]:g})")
-        ua = uk
+        ua, code = uk, ""
         if has_du:
-            ua = min(max(ua, u_prev + du_lo), u_prev + du_hi)
-        ua = min(max(ua, u_lo), u_hi)
+            if ua > u_prev + du_hi:
+                ua, code = u_prev + du_hi, "du_max"
+            elif ua < u_prev + du_lo:
+                ua, code = u_prev + du_lo, "du_min"
+        if ua > u_hi:
+            ua, code = u_hi, "u_max"
+        elif ua < u_lo:
+            ua, code = u_lo, "u_min"
+        if not code and reports:
+            code = controller.active_limit
+        active[k] = code
+        u_unc[k] = controller.u_unconstrained if wants else uk
         update(ua)
         u_w[k] = uk
         u_a[k] = ua
@@ -251,4 +328,5 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         if nx:
             v = w[k - m] if k - m >= 0 else 0.0
             x = [sum(Phi_l[i][j] * x[j] for j in range(nx)) + g0[i] * v + g1[i] * v_old for i in range(nx)]
-    return SimResult(t=t, r=r_arr, y=y, y_meas=y + noise, u=u_w, u_applied=u_a, q=q_arr, Ts=Ts, limits=limits)
+    return SimResult(t=t, r=r_arr, y=y, y_meas=y + noise, u=u_w, u_applied=u_a, q=q_arr, Ts=Ts, limits=limits,
+                     u_unconstrained=u_unc, active=np.array(active, dtype="<U6"))

@@ -23,7 +23,7 @@ import numbers
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
-from .controller import DiscreteController, DiscreteFilter, _tf_z
+from .controller import DiscreteController, DiscreteFilter, PathOutputs, _tf_z
 from .discretize import DiscreteModel, c2d
 
 __all__ = ["FilteredSmithPredictor", "SmithPredictor", "robustness_filter"]
@@ -276,7 +276,7 @@ def _unique_with_multiplicity(poles, tol=1e-6):
 
 
 # --------------------------------------------------------------- predictors
-class FilteredSmithPredictor(DiscreteController):
+class FilteredSmithPredictor(PathOutputs, DiscreteController):
     """The filtered Smith predictor of Fig. 2, implemented as Fig. 3 (eq. 2.7).
 
     ``u = C(z) [F(z) r - y_p]``, ``y_p = S(z) u + F_r(z) y``.
@@ -298,14 +298,23 @@ class FilteredSmithPredictor(DiscreteController):
     Ts : float, optional
         Sampling period; taken from the model when it is discrete.
 
+    antiwindup : None, "IA", "ER" or "RG"
+        Anti-windup scheme of the primary controller (section 2.3,
+        :mod:`deadtime.antiwindup`); RG corrects the reference entering ``F``.
+    limits : Limits, optional
+        Limits the controller enforces itself (as :class:`deadtime.LinearController`).
+    mapping : int or ConstraintMapping, optional
+        Constraint mapping for the output limits in ``limits``; an integer
+        ``N`` builds it on the predictor's model.
+
     Notes
     -----
     ``update(u_applied)`` drives the predictor's model with the control the
     actuator really applied, so the prediction stays right under saturation;
-    the primary controller itself has no anti-windup.
+    without ``antiwindup`` the primary controller itself still winds up.
     """
 
-    def __init__(self, model, C, Fr, F=None, Ts=None):
+    def __init__(self, model, C, Fr, F=None, Ts=None, *, antiwindup=None, limits=None, mapping=None):
         model = _as_model(model, Ts)
         super().__init__(model.Ts)
         self.model = model
@@ -314,10 +323,19 @@ class FilteredSmithPredictor(DiscreteController):
         self._Frp = _block(Fr, Ts, "Fr")
         self._Fp = _block(F, Ts, "F", allow_none=True)
         self._build_S()
-        self._C = DiscreteFilter(*self._Cp)
         self._Fr = DiscreteFilter(*self._Frp)
-        self._F = None if self._Fp is None else DiscreteFilter(*self._Fp)
         self._S = DiscreteFilter(*self._Sp)
+        if mapping is not None and not hasattr(mapping, "bounds"):
+            from .mapping import ConstraintMapping
+
+            mapping = ConstraintMapping(model, mapping)
+        from .antiwindup import AntiWindupLaw, ControlPath
+
+        self.path = ControlPath(AntiWindupLaw(*self._Cp, scheme=antiwindup), self._Fp, limits, mapping)
+        self.antiwindup = self.path.scheme
+        self.limiter = self.path.limiter
+        self.limits = self.limiter.limits
+        self.mapping = mapping
 
     def _build_S(self):
         m = self.model
@@ -341,7 +359,7 @@ class FilteredSmithPredictor(DiscreteController):
         self._Sp = (npoly.polymul(Bx, Q), npoly.polymul(As, Dr))
 
     @classmethod
-    def from_design(cls, design, Ts):
+    def from_design(cls, design, Ts, **kwargs):
         """The discrete FSP of a continuous T0 design (:func:`deadtime.fsp_tuning`).
 
         The design is redone for the ZOH model ``G_n(z) = b z^{-1}/(1 - p z^{-1})``
@@ -363,7 +381,8 @@ class FilteredSmithPredictor(DiscreteController):
         With ``beta='exact'`` the robustness filter comes from
         :func:`robustness_filter` (the continuous rule's conditions, exact for
         the sampled model); otherwise the continuous ``F_r`` is discretized by
-        Tustin's method.
+        Tustin's method. Keyword arguments (``antiwindup``, ``limits``,
+        ``mapping``) go to the constructor.
         """
         import control
 
@@ -397,24 +416,23 @@ class FilteredSmithPredictor(DiscreteController):
             Fr = robustness_filter(model, C, design.Tf)
         else:
             Fr = control.sample_system(control.tf([design.beta, 1.0], [design.Tf, 1.0]), Ts, method="tustin")
-        fsp = cls(model, C, Fr, F=F)
+        fsp = cls(model, C, Fr, F=F, **kwargs)
         fsp.design = design
         return fsp
 
     # ----------------------------------------------------------- protocol
     def reset(self):
-        for f in (self._C, self._Fr, self._F, self._S):
-            if f is not None:
-                f.reset()
+        for f in (self.path, self._Fr, self._S):
+            f.reset()
         self.y_p = 0.0
 
     def compute(self, r, y):
         y_p = self._S.peek() + self._Fr.step(y)
         self.y_p = y_p
-        rf = self._F.step(r) if self._F is not None else r
-        return self._C.step(rf - y_p)
+        return self.path.compute(r, y_p, y)
 
     def update(self, u_applied):
+        self.path.update(u_applied)
         self._S.step(u_applied)
 
     # ----------------------------------------------------- linear analysis
@@ -480,7 +498,8 @@ class FilteredSmithPredictor(DiscreteController):
 
     def __repr__(self):
         name = type(self).__name__
-        return f"{name}(d={self.model.d}, Ts={self.Ts:g})"
+        aw = "" if self.antiwindup is None else f", antiwindup={self.antiwindup!r}"
+        return f"{name}(d={self.model.d}, Ts={self.Ts:g}{aw})"
 
 
 class SmithPredictor(FilteredSmithPredictor):
@@ -496,7 +515,7 @@ class SmithPredictor(FilteredSmithPredictor):
     Parameters are those of :class:`FilteredSmithPredictor` without ``Fr``.
     """
 
-    def __init__(self, model, C, F=None, Ts=None):
+    def __init__(self, model, C, F=None, Ts=None, **kwargs):
         model = _as_model(model, Ts)
         a = _trim(model.a)
         if a.size > 1:
@@ -507,4 +526,4 @@ class SmithPredictor(FilteredSmithPredictor):
                     f"the Smith predictor cannot control an unstable model (poles {np.round(unstable, 6).tolist()} "
                     "outside the unit circle appear in H_yq, eq. 2.6); use a FilteredSmithPredictor"
                 )
-        super().__init__(model, C, 1.0, F=F)
+        super().__init__(model, C, 1.0, F=F, **kwargs)

@@ -1,0 +1,405 @@
+"""Anti-windup for linear discrete controllers (thesis section 2.3).
+
+A controller ``C(z^-1) = B_c(z^-1)/A_c(z^-1)`` (eq. 2.48) computes ``u(k)``
+from the error; the actuator applies ``u_r(k)``, which differs from ``u(k)``
+when a limit is hit. Each scheme here is a *law*: an object that computes
+``u(k)`` from ``e(k)`` (``compute``) and is then told what was applied
+(``correct``). What it does with that knowledge is the scheme:
+
+``None``
+    nothing: the memories keep the controller's own ``u`` (the loop winds up;
+    this is what plain clipping by the actuator gives).
+``"IA"``, incremental (velocity) algorithm, eqs. 2.49-2.51
+    the law computes the increment ``Δu(k)`` and ``u(k) = u(k-1) + Δu(k)``;
+    under a limit the stored increment is ``u_r(k) - u(k-1)``. For a
+    controller with integral action, ``A_c = (1 - z^-1) A'``, the increment is
+    ``Δu = (B_c/A') e``: the integrator is the sum ``u(k-1) + Δu(k)`` outside
+    the law, which is what makes the scheme anti-windup. Eq. 2.49 as printed,
+    ``Δu = (B_c/A_c) Δe``, keeps a second copy of the integrator inside the
+    recursion of the increments; a clipped increment is then integrated
+    there for ever and leaves a permanent offset after every saturation
+    (see the errata page). Without integral action eq. 2.49 is used as printed.
+``"ER"``, error recalculation, eqs. 2.59-2.64 and Algorithm 2
+    under a limit the stored error is the one that would have produced
+    ``u_r(k)``: ``e*(k) = (u_r(k) - sum b_ci e(k-i) + sum a_ci u(k-i))/b_c0``,
+    and the stored control is ``u_r(k)``.
+``"RG"``, reference governor, eqs. 2.70-2.74 and Algorithm 3
+    the reference is recalculated instead of the error,
+    ``r*(k) = y(k) + (u_r(k) - u_aux)/b_c0``. For a one-degree-of-freedom
+    law (``e = r - y``) this stores exactly the same numbers as ER; with a
+    reference filter ``F(z)`` in front, the governor acts on the reference
+    *entering* the filter, so the filter's memory is corrected too (see
+    :class:`ReferenceFilter`).
+``"BC"``, back-calculation, eqs. 2.52-2.58 and Algorithm 1
+    only for the parallel PID (:class:`BackCalculationPID`): the integral
+    part is corrected by ``(T_s/T_t)(u_r(k) - u(k))``.
+
+Every scheme is bumpless: while ``u_r(k) = u(k)`` it stores the same numbers
+as the plain law, so switching it on or off does not change an unsaturated
+response. Because each law only needs ``u_r(k)``, the same code serves
+magnitude limits, rate limits and the interval of constraint mapping
+(:mod:`deadtime.mapping`): whatever made ``u_r`` differ from ``u``.
+"""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+__all__ = ["SCHEMES", "AntiWindupLaw", "BackCalculationPID", "ReferenceFilter", "ControlPath", "check_scheme"]
+
+SCHEMES = (None, "IA", "BC", "ER", "RG")
+_TOL = 1e-12
+
+
+def check_scheme(scheme, allow_bc=True):
+    """Validate an anti-windup name; returns it (``None`` or one of "IA", "BC", "ER", "RG")."""
+    if scheme is None:
+        return None
+    if not isinstance(scheme, str) or scheme.upper() not in SCHEMES[1:]:
+        raise ValueError(f"antiwindup must be None, 'IA', 'BC', 'ER' or 'RG', got {scheme!r}")
+    scheme = scheme.upper()
+    if scheme == "BC" and not allow_bc:
+        raise ValueError(
+            "antiwindup='BC' (back-calculation, eqs. 2.52-2.58) needs the parallel PID form and its integral "
+            "part; it exists for PID controllers (SeriesPID.controller). For other controllers use 'IA', "
+            "'ER' or 'RG'"
+        )
+    return scheme
+
+
+def _coeffs(num, den):
+    b = [float(v) for v in np.atleast_1d(np.asarray(num, dtype=float))]
+    a = [float(v) for v in np.atleast_1d(np.asarray(den, dtype=float))]
+    if not a or a[0] == 0.0:
+        raise ValueError("the controller denominator A_c must have a non-zero leading coefficient")
+    if not all(np.isfinite(b)) or not all(np.isfinite(a)):
+        raise ValueError("controller coefficients must be finite")
+    a0 = a[0]
+    b = [v / a0 for v in b]
+    a = [v / a0 for v in a]
+    while len(b) > 1 and b[-1] == 0.0:
+        b.pop()
+    while len(a) > 1 and a[-1] == 0.0:
+        a.pop()
+    return b, a
+
+
+class AntiWindupLaw:
+    """``u = B_c(z^-1)/A_c(z^-1) e`` run sample by sample with an anti-windup scheme.
+
+    Parameters
+    ----------
+    num, den : sequences
+        ``B_c`` and ``A_c`` in ascending powers of ``z^-1`` (eq. 2.48);
+        ``den`` is normalised so that ``a_c0 = 1``.
+    scheme : None, "IA", "ER" or "RG"
+        See the module docstring. ER and RG divide by ``b_c0``, which must be
+        non-zero (a controller with a pure delay in front cannot recalculate
+        its current error).
+    ia_as_printed : bool
+        For "IA" only: run eq. 2.49 literally even when ``A_c`` contains the
+        integrator (to show in the lesson why it must be divided out).
+
+    The direct form keeps the last ``q`` errors and ``s`` controls
+    (``q = len(num) - 1``, ``s = len(den) - 1``), or their increments for IA,
+    exactly as the equations are written. :meth:`compute` stores the sample
+    as if nothing saturated; :meth:`correct` then rewrites the newest entries
+    when the applied control differs (a law whose ``correct`` is never
+    called is simply the linear controller).
+    """
+
+    __slots__ = ("b", "a", "scheme", "_e", "_u", "_de", "_du", "_e_prev", "_u_prev", "_last",
+                 "_ib", "_ia", "_velocity")
+
+    def __init__(self, num, den, scheme=None, *, ia_as_printed=False):
+        self.b, self.a = _coeffs(num, den)
+        scheme = check_scheme(scheme, allow_bc=False)
+        # IA: the law of the increments. With an integrator in A_c it is B_c/A' acting on e (velocity
+        # form); otherwise B_c/A_c acting on the increments of e (eq. 2.49).
+        self._velocity = False
+        self._ib, self._ia = self.b, self.a
+        if scheme == "IA" and not ia_as_printed and len(self.a) > 1:
+            a_arr = np.array(self.a)
+            if abs(a_arr.sum()) < 1e-9 * np.abs(a_arr).sum():
+                q, rem = np.polynomial.polynomial.polydiv(a_arr, [1.0, -1.0])
+                self._velocity = True
+                self._ia = [float(v) for v in q] if q.size else [1.0]
+        if scheme in ("ER", "RG") and abs(self.b[0]) < 1e-14:
+            raise ValueError(
+                f"antiwindup={scheme!r} divides by b_c0 (eqs. 2.62, 2.71), but this controller has b_c0 = 0; "
+                "use 'IA'"
+            )
+        self.scheme = scheme
+        self.reset()
+
+    @property
+    def b0(self):
+        return self.b[0]
+
+    def reset(self):
+        q, s = len(self.b) - 1, len(self.a) - 1
+        self._e = [0.0] * (q + 1)      # e(k) ... e(k-q)   (index 0 is the newest, filled by compute)
+        self._u = [0.0] * (s + 1)      # u(k) ... u(k-s)
+        self._de = [0.0] * len(self._ib)   # IA: the law's input (e, or its increments) ...
+        self._du = [0.0] * len(self._ia)   # ... and the increments of u
+        self._e_prev = 0.0
+        self._u_prev = 0.0
+        self._last = None
+
+    def compute(self, e):
+        """Control ``u(k)`` for the error ``e(k)``; the sample is stored as unsaturated."""
+        b, a = self.b, self.a
+        e = float(e)
+        if self.scheme == "IA":
+            x = e if self._velocity else e - self._e_prev              # eq. 2.49 (or its velocity form)
+            _push(self._de, x)
+            ib, ia = self._ib, self._ia
+            du = 0.0
+            for i, v in enumerate(self._de):
+                du += ib[i] * v
+            for i in range(1, len(self._du)):
+                du -= ia[i] * self._du[i - 1]
+            _push(self._du, du)
+            u_prev = self._u_prev
+            u = u_prev + du                                            # eq. 2.50
+            self._e_prev, self._u_prev = e, u
+            self._last = (e, u, u_prev)
+            return u
+        _push(self._e, e)                                              # eq. 2.59
+        u = 0.0
+        for i, v in enumerate(self._e):
+            u += b[i] * v
+        for i in range(1, len(self._u)):
+            u -= a[i] * self._u[i - 1]
+        _push(self._u, u)
+        self._last = (e, u, 0.0)
+        return u
+
+    def correct(self, u_applied):
+        """The actuator applied ``u_applied``: rewrite this sample per the scheme; returns ``e*(k) - e(k)``."""
+        if self._last is None or self.scheme is None:
+            return 0.0
+        e, u, u_prev = self._last
+        self._last = None
+        ur = float(u_applied)
+        if abs(ur - u) <= _TOL * max(1.0, abs(u)):
+            return 0.0
+        if self.scheme == "IA":                                        # eq. 2.51
+            self._du[0] = ur - u_prev
+            self._u_prev = ur
+            return 0.0
+        b, a = self.b, self.a                                          # Algorithm 2, lines 11-13 (eq. 2.64)
+        aux1 = ur
+        for i in range(1, len(self._u)):
+            aux1 += a[i] * self._u[i]
+        aux2 = 0.0
+        for i in range(1, len(self._e)):
+            aux2 += b[i] * self._e[i]
+        e_star = (aux1 - aux2) / b[0]
+        self._e[0] = e_star
+        self._u[0] = ur
+        return e_star - e
+
+
+def _push(hist, value):
+    """Shift a newest-first history by one sample and put ``value`` in front."""
+    for i in range(len(hist) - 1, 0, -1):
+        hist[i] = hist[i - 1]
+    if hist:
+        hist[0] = value
+
+
+class ReferenceFilter:
+    """``r_f = F(z^-1) r`` in direct form, whose current input can be corrected (for the reference governor).
+
+    :meth:`compute` returns ``r_f(k)``; :meth:`correct` replaces the stored
+    reference by ``r*(k) = r(k) + shift/f_0`` so that ``r_f(k)`` moves by ``shift``.
+    """
+
+    __slots__ = ("b", "a", "_r", "_rf")
+
+    def __init__(self, num, den):
+        self.b, self.a = _coeffs(num, den)
+        self.reset()
+
+    @property
+    def f0(self):
+        return self.b[0]
+
+    def reset(self):
+        self._r = [0.0] * len(self.b)
+        self._rf = [0.0] * len(self.a)
+
+    def compute(self, r):
+        b, a = self.b, self.a
+        _push(self._r, float(r))
+        rf = 0.0
+        for i, v in enumerate(self._r):
+            rf += b[i] * v
+        for i in range(1, len(self._rf)):
+            rf -= a[i] * self._rf[i - 1]
+        _push(self._rf, rf)
+        return rf
+
+    def correct(self, shift):
+        """Move this sample's output by ``shift`` (the reference becomes ``r + shift/f_0``); returns ``r*(k)``."""
+        if shift:
+            self._r[0] += shift / self.b[0]
+            self._rf[0] += shift
+        return self._r[0]
+
+
+class BackCalculationPID:
+    """The parallel PID of eq. (2.52) with back-calculation (eqs. 2.53-2.58, Algorithm 1).
+
+    ``u = K_p e + K_i/s e + K_d s/(T_f s + 1) e``, discretized part by part:
+
+    ``method="backward"``
+        exactly eqs. 2.54-2.56: ``u_i(k) = u_i(k-1) + K_i T_s e(k)`` and
+        ``u_d(k) = (K_d [e(k) - e(k-1)] + T_f u_d(k-1))/(T_f + T_s)``
+        (the thesis calls the derivative filter time ``alpha`` there);
+    ``method="tustin"``
+        the same three parts by Tustin's method. Tustin's map is linear, so
+        the sum is exactly the Tustin discretization of the whole PID: the
+        law equals :class:`deadtime.PIDController` while nothing saturates.
+
+    When the applied control differs from ``u(k)`` the integral part becomes
+    ``u_i*(k) = u_i(k) + (T_s/T_t)(u_r(k) - u(k))`` (eq. 2.57). Algorithm 1
+    also re-forms ``u(k)`` with ``u_i*``; with ``T_t >= T_s`` that value lies
+    between ``u(k)`` and ``u_r(k)``, so the actuator applies ``u_r(k)`` either
+    way and doing the correction at :meth:`correct` gives the same loop.
+
+    ``Tt`` defaults to Åström and Hägglund's rule: ``sqrt(T_i T_d)`` with
+    ``T_i = K_p/K_i`` and ``T_d = K_d/K_p``, or ``T_i`` for a PI.
+    """
+
+    scheme = "BC"
+
+    def __init__(self, Kp, Ki, Kd, Tf, Ts, Tt=None, method="tustin"):
+        for name, v in (("Kp", Kp), ("Ki", Ki), ("Kd", Kd), ("Tf", Tf), ("Ts", Ts)):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
+                raise ValueError(f"{name} must be a finite number, got {v!r}")
+        if Ki == 0:
+            raise ValueError("back-calculation needs integral action: Ki must be non-zero")
+        if Tf < 0 or Ts <= 0:
+            raise ValueError(f"Tf must be >= 0 and Ts > 0, got Tf={Tf!r}, Ts={Ts!r}")
+        if method not in ("tustin", "backward"):
+            raise ValueError(f"method must be 'tustin' or 'backward', got {method!r}")
+        self.Kp, self.Ki, self.Kd, self.Tf, self.Ts = float(Kp), float(Ki), float(Kd), float(Tf), float(Ts)
+        self.method = method
+        if Tt is None:
+            Ti = Kp / Ki
+            Td = Kd / Kp if Kp != 0 else 0.0
+            Tt = np.sqrt(Ti * Td) if Ti * Td > 0 else abs(Ti)
+        if isinstance(Tt, bool) or not isinstance(Tt, numbers.Real) or not np.isfinite(Tt) or Tt <= 0:
+            raise ValueError(f"Tt (tracking time, seconds) must be a finite number > 0, got {Tt!r}")
+        self.Tt = float(Tt)
+        if method == "backward" and self.Tf == 0.0 and self.Kd != 0.0:
+            raise ValueError("method='backward' with Kd != 0 needs Tf > 0")
+        if method == "tustin" and self.Tf == 0.0 and self.Kd != 0.0:
+            raise ValueError("an unfiltered derivative (Tf = 0) has no Tustin form; give Tf > 0")
+        self.reset()
+
+    def reset(self):
+        self.u_i = 0.0
+        self.u_d = 0.0
+        self._e_prev = 0.0
+        self._u = None
+
+    def compute(self, e):
+        """Control ``u(k)`` for ``e(k)``; the parts are stored as unsaturated."""
+        e = float(e)
+        Ts = self.Ts
+        up = self.Kp * e                                                          # eq. 2.54
+        if self.method == "backward":
+            ui = self.u_i + self.Ki * Ts * e                                       # eq. 2.55
+            ud = (self.Kd * (e - self._e_prev) + self.Tf * self.u_d) / (self.Tf + Ts) if self.Kd else 0.0
+        else:
+            ui = self.u_i + 0.5 * self.Ki * Ts * (e + self._e_prev)
+            if self.Kd:
+                ud = (2 * self.Kd * (e - self._e_prev) - (Ts - 2 * self.Tf) * self.u_d) / (2 * self.Tf + Ts)
+            else:
+                ud = 0.0
+        u = up + ui + ud                                                           # eq. 2.53
+        self.u_i, self.u_d, self._e_prev = ui, ud, e
+        self._u = u
+        return u
+
+    def correct(self, u_applied):
+        """Back-calculation: ``u_i(k) += (Ts/Tt)(u_r(k) - u(k))`` when they differ (eq. 2.57)."""
+        u = self._u
+        self._u = None
+        if u is None:
+            return 0.0
+        e_cf = float(u_applied) - u
+        if abs(e_cf) > _TOL * max(1.0, abs(u)):
+            self.u_i += self.Ts / self.Tt * e_cf
+        return 0.0
+
+    def polynomials(self):
+        """The linear law as (num, den) in powers of z^-1."""
+        Ts, Kp, Ki, Kd, Tf = self.Ts, self.Kp, self.Ki, self.Kd, self.Tf
+        P = np.polynomial.polynomial
+        if self.method == "backward":
+            ni, di = np.array([Ki * Ts]), np.array([1.0, -1.0])
+            nd, dd = Kd * np.array([1.0, -1.0]), np.array([Tf + Ts, -Tf])
+        else:
+            ni, di = 0.5 * Ki * Ts * np.array([1.0, 1.0]), np.array([1.0, -1.0])
+            nd, dd = 2 * Kd * np.array([1.0, -1.0]), np.array([2 * Tf + Ts, Ts - 2 * Tf])
+        den = P.polymul(di, dd)
+        num = P.polyadd(P.polyadd(Kp * den, P.polymul(ni, dd)), P.polymul(nd, di))
+        return num / den[0], den / den[0]
+
+
+class ControlPath:
+    """Reference filter, law and limits of one controller: ``u = law(F r - y_fb)``, clipped, with anti-windup.
+
+    Shared by :class:`deadtime.LinearController` (``y_fb = y``) and
+    :class:`deadtime.FilteredSmithPredictor` (``y_fb`` = the prediction
+    ``y_p``). ``F`` is (num, den) in powers of ``z^-1`` or None; ``law`` an
+    :class:`AntiWindupLaw` or :class:`BackCalculationPID`; ``limits`` and
+    ``mapping`` those of :class:`deadtime.mapping.ControlLimiter`.
+
+    After :meth:`compute`: ``u_unconstrained`` (the law's control) and
+    ``active_limit`` (the limit the returned control sits on, or ""); after
+    :meth:`update`: ``r_governed``, the reference the filter stored (the
+    reference governor's ``r*(k)``, otherwise ``r(k)``).
+    """
+
+    def __init__(self, law, F=None, limits=None, mapping=None):
+        from .mapping import ControlLimiter
+
+        self.law = law
+        self.scheme = law.scheme
+        self.ref = None if F is None else ReferenceFilter(*F)
+        if self.scheme == "RG" and self.ref is not None and abs(self.ref.f0) < 1e-14:
+            raise ValueError("antiwindup='RG' needs a reference filter with f_0 != 0 (it divides by it)")
+        self.limiter = ControlLimiter(limits, mapping)
+        self.reset()
+
+    def reset(self):
+        self.law.reset()
+        if self.ref is not None:
+            self.ref.reset()
+        self.limiter.reset()
+        self.u_unconstrained = 0.0
+        self.active_limit = ""
+        self.r_governed = 0.0
+
+    def compute(self, r, y_fb, y):
+        """Control for reference ``r``, fed-back signal ``y_fb`` and measured output ``y`` (for mapping)."""
+        self.r_governed = float(r)
+        rf = self.ref.compute(r) if self.ref is not None else float(r)
+        u = self.law.compute(rf - y_fb)
+        self.u_unconstrained = u
+        u, self.active_limit = self.limiter.clip(u, y)
+        return u
+
+    def update(self, u_applied):
+        corr = self.law.correct(u_applied)
+        if corr and self.scheme == "RG":
+            # the governor changes the reference entering F (eq. 2.71)
+            self.r_governed = self.ref.correct(corr) if self.ref is not None else self.r_governed + corr
+        self.limiter.update(u_applied)
