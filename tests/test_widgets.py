@@ -87,3 +87,36 @@ def test_gpc_figure_reports_the_unconstrained_margins_and_respects_limits():
     assert np.max(u) <= 0.3 + 1e-9 and np.max(np.abs(np.diff(u))) <= 0.02 + 1e-9
     box = gpc_explorer()
     assert [w.description for w in box.children[0].children] == ["N", "Nu", "lambda"]
+
+
+def test_antiwindup_figure_compares_schemes_near_saturation():
+    import matplotlib.pyplot as plt
+
+    from deadtime.widgets import antiwindup_explorer, antiwindup_figure
+
+    axes, errors = antiwindup_figure(("none", "IA", "ER"), noise_var=0.05, seed=0)
+    assert list(errors) == ["none", "IA", "ER"]
+    assert errors["ER"] < errors["IA"]
+    applied = [line for line in axes[1].lines if line.get_label().endswith("applied")]
+    assert len(applied) == 3
+    for line in applied:
+        u = line.get_ydata()
+        assert u.min() >= -1e-12 and u.max() <= 1.0 + 1e-12
+    plt.close("all")
+    box = antiwindup_explorer()
+    assert [w.description for w in box.children[0].children] == ["none", "IA", "BC", "ER", "RG"]
+
+
+def test_mapping_figure_keeps_the_output_inside_with_mapping():
+    import matplotlib.pyplot as plt
+
+    from deadtime.widgets import mapping_explorer, mapping_figure
+
+    axes, info = mapping_figure()
+    with_cm = info["with mapping (N = 9)"]
+    assert with_cm["y_max"] <= 1.1 and info["without mapping"]["y_max"] > 1.1
+    assert with_cm["J"] == pytest.approx(8.62, abs=0.01)
+    assert any(p.get_label() == "y limit active" for p in axes[1].patches)
+    plt.close("all")
+    box = mapping_explorer()
+    assert box.children[0].children[2].value == "ER"

@@ -21,7 +21,8 @@ from .simulate import Limits, label_time_axes, simulate
 from .signals import step
 
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
-           "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer"]
+           "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer",
+           "antiwindup_figure", "antiwindup_explorer", "mapping_figure", "mapping_explorer"]
 
 
 def _pi(Kc, Ti):
@@ -353,3 +354,147 @@ def gpc_explorer(N=9, Nu=1, lam=5.0):
 
     out = ipw.interactive_output(draw, {"N": sN, "Nu": sNu, "lam": sL, "use": use, "u_max": sU, "du_max": sD})
     return ipw.VBox([ipw.HBox([sN, sNu, sL]), ipw.HBox([use, sU, sD]), out])
+
+
+_AW_COLORS = {"none": "tab:gray", "IA": "tab:blue", "BC": "tab:green", "ER": "tab:red", "RG": "tab:purple"}
+
+
+def antiwindup_figure(schemes=("none", "IA", "BC", "ER"), u_max=1.0, du_max=None, noise_var=0.0, r_step=0.9,
+                      T0=0.507, seed=1, axes=None):
+    """PID from the FSP on the plant of eq. 2.65 with a saturating actuator, one line per anti-windup scheme.
+
+    ``u`` in ``[0, u_max]`` (and ``|du| <= du_max`` if given), reference step
+    ``r_step`` at 12 s as in Fig. 13, optional measurement noise. The output
+    axis shows ``y``; the control axis the applied control of each scheme and
+    the control the loop without anti-windup wanted (dotted), which is where
+    windup shows. Returns the axes and a dict scheme -> mean error over the
+    last 20 s.
+    """
+    import matplotlib.pyplot as plt
+
+    P = fopdt(0.9, -0.1 / np.log(0.9), 1.0)
+    pid = pid_from_fsp(P, T0)
+    lim = Limits(u=(0.0, float(u_max)), du=None if du_max is None else (-float(du_max), float(du_max)))
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    ax_y, ax_u = axes
+    errors = {}
+    first = True
+    for name in schemes:
+        aw = None if name == "none" else name
+        res = simulate(P, pid.controller(0.1, antiwindup=aw), 60.0, r=step(r_step, 12.0), limits=lim,
+                       noise_var=noise_var, seed=seed)
+        if first:
+            ax_y.step(res.t, res.r, where="post", color="0.5", ls="--", lw=1, label="r")
+            first = False
+        c = _AW_COLORS.get(name, None)
+        ax_y.plot(res.t, res.y, color=c, lw=1.2, label=name)
+        ax_u.step(res.t, res.u_applied, where="post", color=c, lw=1.0, label=f"{name} applied")
+        if aw is None:
+            ax_u.step(res.t, np.clip(res.u, -1, 3), where="post", color=c, ls=":", lw=1, label="none wanted")
+        m = res.t >= 40.0
+        errors[name] = float(np.mean(res.r[m] - res.y[m]))
+    for v in lim.u:
+        ax_u.axhline(v, color="tab:red", lw=0.8, ls="-.")
+    noise = f", noise variance {noise_var:g}" if noise_var else ""
+    ax_y.set_title(f"PID (T0 = {T0:g} s), u in [0, {u_max:g}]{noise}")
+    label_time_axes(axes)
+    return axes, errors
+
+
+def antiwindup_explorer(u_max=1.0, noise_var=0.0):
+    """Checkboxes for the schemes and sliders for the limits and the noise, redrawing :func:`antiwindup_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    boxes = {n: ipw.Checkbox(value=n in ("none", "ER"), description=n, indent=False,
+                             layout=ipw.Layout(width="70px")) for n in _AW_COLORS}
+    sU = ipw.FloatSlider(value=u_max, min=0.5, max=2.0, step=0.05, description="u max", continuous_update=False)
+    sD = ipw.FloatSlider(value=0.0, min=0.0, max=0.3, step=0.01, description="|du| max (0: none)",
+                         continuous_update=False, style={"description_width": "initial"})
+    sN = ipw.FloatSlider(value=noise_var, min=0.0, max=0.1, step=0.005, description="noise var",
+                         continuous_update=False)
+    sR = ipw.FloatSlider(value=0.9, min=0.1, max=1.5, step=0.05, description="r step", continuous_update=False)
+
+    def draw(u_max, du_max, noise_var, r_step, **flags):
+        chosen = [n for n in _AW_COLORS if flags[n]] or ["none"]
+        _, errors = antiwindup_figure(chosen, u_max=u_max, du_max=du_max or None, noise_var=noise_var, r_step=r_step)
+        plt.show()
+        print("mean error over the last 20 s: " + ", ".join(f"{k} {v:.3f}" for k, v in errors.items()))
+
+    out = ipw.interactive_output(draw, {"u_max": sU, "du_max": sD, "noise_var": sN, "r_step": sR, **boxes})
+    return ipw.VBox([ipw.HBox(list(boxes.values())), ipw.HBox([sU, sD]), ipw.HBox([sN, sR]), out])
+
+
+def mapping_figure(T0=0.72, N=9, y_max=1.1, u_max=0.6, du_max=0.1, antiwindup="ER", gain_error=0.0,
+                   delay_error=0.0, noise_var=0.0, axes=None):
+    """PID + anti-windup with and without constraint mapping on the IPDT of section 3.2.2 (Fig. 20).
+
+    Limits ``u in [-0.1, u_max]``, ``|du| <= du_max``, ``y in [0, y_max]``;
+    unit reference step at 1 s and a load step of -0.2 at 50 s. The plant's
+    gain and dead time can be off the model by the given fractions. The
+    control axis shades where each limit of the mapped loop was active.
+    Returns the axes and a dict with J and the largest output of both loops.
+    """
+    import matplotlib.pyplot as plt
+
+    from .mapping import ConstraintMapping
+
+    model = ipdt(1.0, 1.0)
+    plant = ipdt(1.0 + gain_error, 1.0 + delay_error)
+    pid = pid_from_fsp(model, T0)
+    lim = Limits(u=(-0.1, float(u_max)), du=(-float(du_max), float(du_max)), y=(0.0, float(y_max)))
+    aw = None if antiwindup in (None, "none") else antiwindup
+    runs = {}
+    for name, kw in (("without mapping", {}),
+                     (f"with mapping (N = {int(N)})",
+                      {"limits": lim, "mapping": ConstraintMapping(model, int(N), Ts=0.1)})):
+        runs[name] = simulate(plant, pid.controller(0.1, antiwindup=aw, **kw), 100.0, r=step(1.0, 1.0),
+                              q=step(-0.2, 50.0), limits=lim, noise_var=noise_var, seed=1)
+    if axes is None:
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    ax_y, ax_u = axes
+    ax_y.step(runs["without mapping"].t, runs["without mapping"].r, where="post", color="0.5", ls="--", lw=1,
+              label="r")
+    info = {}
+    for (name, res), c in zip(runs.items(), ("tab:gray", "tab:blue")):
+        ax_y.plot(res.t, res.y, color=c, label=name)
+        ax_u.step(res.t, res.u_applied, where="post", color=c, lw=1.0, label=name)
+        info[name] = {"J": res.performance_index(t_r=1.0, t_p=50.0, L=1.0, per_sample=True),
+                      "y_max": float(res.y.max())}
+    from .simulate import shade_active
+
+    shade_active(ax_u, runs[f"with mapping (N = {int(N)})"])
+    for ax, pair in ((ax_u, lim.u), (ax_y, lim.y)):
+        for v in pair:
+            ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
+    ax_y.set_ylim(-0.2, max(1.4, y_max + 0.2))
+    ax_y.set_title(f"PID (T0 = {T0:g} s) + {aw or 'no anti-windup'}")
+    label_time_axes(axes)
+    return axes, info
+
+
+def mapping_explorer():
+    """Sliders over the limits, the horizon and the modelling error, redrawing :func:`mapping_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    sT = ipw.FloatSlider(value=0.72, min=0.5, max=3.0, step=0.02, description="T0", continuous_update=False)
+    sN = ipw.IntSlider(value=9, min=1, max=30, description="N", continuous_update=False)
+    sY = ipw.FloatSlider(value=1.1, min=1.0, max=1.5, step=0.01, description="y max", continuous_update=False)
+    sU = ipw.FloatSlider(value=0.6, min=0.2, max=1.5, step=0.05, description="u max", continuous_update=False)
+    sD = ipw.FloatSlider(value=0.1, min=0.01, max=0.5, step=0.01, description="|du| max", continuous_update=False)
+    aw = ipw.Dropdown(options=["ER", "RG", "IA", "BC", "none"], value="ER", description="anti-windup")
+    sK = ipw.FloatSlider(value=0.0, min=-0.3, max=0.3, step=0.05, description="gain error", continuous_update=False)
+    sL = ipw.FloatSlider(value=0.0, min=-0.3, max=0.3, step=0.05, description="delay error",
+                         continuous_update=False)
+
+    def draw(T0, N, y_max, u_max, du_max, antiwindup, gain_error, delay_error):
+        _, info = mapping_figure(T0=T0, N=N, y_max=y_max, u_max=u_max, du_max=du_max, antiwindup=antiwindup,
+                                 gain_error=gain_error, delay_error=delay_error)
+        plt.show()
+        print("; ".join(f"{k}: J = {v['J']:.2f}, max y = {v['y_max']:.3f}" for k, v in info.items()))
+
+    out = ipw.interactive_output(draw, {"T0": sT, "N": sN, "y_max": sY, "u_max": sU, "du_max": sD, "antiwindup": aw,
+                                        "gain_error": sK, "delay_error": sL})
+    return ipw.VBox([ipw.HBox([sT, sN, aw]), ipw.HBox([sY, sU, sD]), ipw.HBox([sK, sL]), out])
