@@ -176,3 +176,17 @@ def test_mapping_validates_its_inputs():
         dt.ConstraintMapping(IPDT, 5)
     with pytest.raises(TypeError, match="ConstraintMapping"):
         dt.LinearController(([1.0], [1.0]), Ts=0.1, limits=LIM_322, mapping="9")
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 1000), name=st.sampled_from(list(MODELS)), up=st.floats(-1, 1),
+       ylo=st.sampled_from([-np.inf, -0.5, 0.0]), yhi=st.sampled_from([np.inf, 0.8, 1.5]))
+def test_the_mapping_fast_path_equals_output_bounds(seed, name, up, ylo, yhi):
+    cm = dt.ConstraintMapping(MODELS[name], 10)
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        cm.free_response(rng.normal())
+        cm.update(rng.normal())
+    lo, hi = cm.bounds(rng.normal(), up, (ylo, yhi))
+    ref = dt.output_bounds(cm.f, cm.g, up, (ylo, yhi))
+    assert lo == pytest.approx(ref[0], rel=1e-12, abs=1e-12) and hi == pytest.approx(ref[1], rel=1e-12, abs=1e-12)

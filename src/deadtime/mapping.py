@@ -154,6 +154,11 @@ class ConstraintMapping:
         self.Ts = self._gpc.Ts
         self.g = self._gpc.G[:, 0].copy()
         self._S, self._F = self._gpc.S, self._gpc.F
+        # what output_bounds does at every sample, prepared once: the samples u(k) moves, 1/g, signs
+        scale = max(float(np.max(np.abs(self.g))), 1e-300)
+        self._use = np.abs(self.g) > 1e-12 * scale
+        self._inv_g = 1.0 / self.g[self._use]
+        self._pos = self._inv_g > 0
         self.reset()
 
     def reset(self):
@@ -167,9 +172,20 @@ class ConstraintMapping:
         return self.f
 
     def bounds(self, y, u_prev, y_limits):
-        """``(u_y_min, u_y_max)`` of eq. (3.27) for this sample (pushes ``y(k)`` into the history)."""
+        """``(u_y_min, u_y_max)`` of eq. (3.27) for this sample (pushes ``y(k)`` into the history).
+
+        The same numbers as :func:`output_bounds` (tested), with the parts that
+        depend only on the model computed once.
+        """
         f = self.free_response(y)
-        return output_bounds(f, self.g, u_prev, y_limits)
+        if not self._inv_g.size:
+            return -np.inf, np.inf
+        f = f[self._use]
+        a = (y_limits[0] - f) * self._inv_g
+        b = (y_limits[1] - f) * self._inv_g
+        lower = np.where(self._pos, a, b)
+        upper = np.where(self._pos, b, a)
+        return float(lower.max()) + u_prev, float(upper.min()) + u_prev
 
     def predict(self, u, u_prev):
         """Predicted ``y(k+d+1) ... y(k+d+N)`` if ``u(k) = u`` is applied and then held."""
