@@ -131,6 +131,7 @@ def test_er_is_the_linear_law_driven_by_the_recalculated_errors():
 
 
 def test_ia_velocity_form_for_a_pi_and_eq_2_49_as_printed_without_integrator():
+    """The PI's increments come from e (velocity form); a law without integrator needs ia_as_printed."""
     # PI: du = b0 e(k) + b1 e(k-1), u = sat(u(k-1) + du)  (the integrator outside the law)
     b0, b1 = 1.2, -1.0
     law = AntiWindupLaw([b0, b1], [1.0, -1.0], scheme="IA")
@@ -143,9 +144,13 @@ def test_ia_velocity_form_for_a_pi_and_eq_2_49_as_printed_without_integrator():
         ua = min(max(u, -0.5), 0.5)
         law.correct(ua)
         e_prev, u_prev = e, ua
-    # a lead-lag without integrator: eq. 2.49 with the increments of e, as printed
+    # a lead-lag without integrator: refused by default; eq. 2.49 with the increments of e, as printed
     b, a = [2.0, -1.5], [1.0, -0.6]
-    law = AntiWindupLaw(b, a, scheme="IA")
+    with pytest.raises(ValueError, match="integral action"):
+        AntiWindupLaw(b, a, scheme="IA")
+    with pytest.raises(ValueError, match="integral action"):
+        dt.fsp_tuning(dt.ipdt(1.0, 1.0), 1.0).controller(TS, antiwindup="IA")      # a P primary controller
+    law = AntiWindupLaw(b, a, scheme="IA", ia_as_printed=True)
     de_prev, du_prev, e_prev, u_prev = 0.0, 0.0, 0.0, 0.0
     for _ in range(500):
         e = rng.normal()
@@ -212,7 +217,7 @@ def test_parallel_form_and_tustin_back_calculation_law_equal_the_series_pid():
     g = PID13.parallel()
     par = g["Kp"] + g["Ki"] / s + g["Kd"] * s / (g["Tf"] * s + 1)
     assert np.max(np.abs(par - PID13(s))) < 1e-9 * np.max(np.abs(par))
-    num, den = BackCalculationPID(**g, Ts=TS).polynomials()
+    num, den = BackCalculationPID(**g, Ts=TS, Tt=1.0).polynomials()
     C = PID13.controller(TS)
     zi = np.exp(-1j * np.logspace(-2, 1.4, 40) * TS)
     mine = np.polyval(num[::-1], zi) / np.polyval(den[::-1], zi)
@@ -328,7 +333,10 @@ def test_bad_input_is_refused_with_clear_messages():
                             mapping=dt.ConstraintMapping(dt.ipdt(1, 1), 5, Ts=TS))
     with pytest.raises(TypeError, match="Limits"):
         dt.LinearController(([1.0], [1.0]), Ts=TS, limits=(0, 1))
+    for bad in (-1.0, 0.5 * TS, None):
+        with pytest.raises(ValueError, match="Tt"):
+            BackCalculationPID(1.0, 1.0, 0.0, 0.0, TS, Tt=bad)
     with pytest.raises(ValueError, match="Tt"):
-        BackCalculationPID(1.0, 1.0, 0.0, 0.0, TS, Tt=-1.0)
+        PID13.controller(TS, antiwindup="BC", Tt=0.05)
     with pytest.raises(ValueError, match="mapping=N"):
         dt.SeriesPID(1.0, 1.0, 0.0, 0.1).controller(TS, limits=dt.Limits(y=(0, 1)), mapping=5)

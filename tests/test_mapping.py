@@ -190,3 +190,41 @@ def test_the_mapping_fast_path_equals_output_bounds(seed, name, up, ylo, yhi):
     lo, hi = cm.bounds(rng.normal(), up, (ylo, yhi))
     ref = dt.output_bounds(cm.f, cm.g, up, (ylo, yhi))
     assert lo == pytest.approx(ref[0], rel=1e-12, abs=1e-12) and hi == pytest.approx(ref[1], rel=1e-12, abs=1e-12)
+
+
+Z_R, P_R = 0.977, 0.944
+C_R = (1 - P_R) ** 2 / (1 - Z_R)
+FR_333 = ([0.0, C_R, -C_R * Z_R], [1.0, -2 * P_R, P_R ** 2])      # eq. 3.33 rescaled to unit gain (errata)
+
+
+def test_filtered_predictor_gives_the_same_bounds_on_a_nominal_loop_without_disturbance():
+    """Both predictors are exact then; with a load they differ (the GPC's extrapolates the load's slope)."""
+    pid = dt.pid_from_fsp(IPDT, 0.72)
+    raw = dt.ConstraintMapping(IPDT, 9, Ts=0.1)
+    filt = dt.ConstraintMapping(IPDT, 9, Ts=0.1, Fr=FR_333)
+    res = dt.simulate(IPDT, pid.controller(0.1, antiwindup="ER", limits=LIM_322, mapping=9), 40.0,
+                      r=dt.step(1.0, 1.0) + dt.step(-0.5, 20.0))
+    for m in (raw, filt):
+        m.reset()
+    for yk, uk in zip(res.y, res.u_applied):
+        a = raw.bounds(yk, 0.0, (0.0, 1.1))
+        b = filt.bounds(yk, 0.0, (0.0, 1.1))
+        assert np.allclose(raw.f, filt.f, atol=1e-9)
+        assert np.allclose(a, b, atol=1e-8)
+        raw.update(uk)
+        filt.update(uk)
+
+
+def test_filtered_predictor_keeps_mapping_useful_under_noise_and_model_error():
+    """Second part of section 3.2.2: plant 1.2 e^{-1.2 s}/s, noise variance 0.02 (Fig. 21)."""
+    plant = dt.ipdt(1.2, 1.2)
+    lim = dt.Limits(u=(-0.1, 0.3), du=(-0.02, 0.02), y=(0.0, 1.1))
+    pid = dt.pid_from_fsp(IPDT, 1.78)
+    J, infeasible = {}, {}
+    for name, mapping in (("raw", 9), ("filtered", dt.ConstraintMapping(IPDT, 9, Ts=0.1, Fr=FR_333))):
+        c = pid.controller(0.1, antiwindup="ER", limits=lim, mapping=mapping)
+        res = dt.simulate(plant, c, 100.0, r=dt.step(1.0, 1.0), q=dt.step(-0.2, 50.0), noise_var=0.02, seed=1)
+        J[name] = res.performance_index(t_r=1, t_p=50, L=1, per_sample=True)
+        infeasible[name] = c.limiter.infeasible
+    assert infeasible["raw"] > 500 and infeasible["filtered"] < 0.5 * infeasible["raw"]
+    assert J["filtered"] < 0.4 * J["raw"]

@@ -18,7 +18,8 @@ when a limit is hit. Each scheme here is a *law*: an object that computes
     ``Δu = (B_c/A_c) Δe``, keeps a second copy of the integrator inside the
     recursion of the increments; a clipped increment is then integrated
     there for ever and leaves a permanent offset after every saturation
-    (see the errata page). Without integral action eq. 2.49 is used as printed.
+    (see the errata page). A controller without integral action is refused:
+    its increments would carry every clipped part forward for ever.
 ``"ER"``, error recalculation, eqs. 2.59-2.64 and Algorithm 2
     under a limit the stored error is the one that would have produced
     ``u_r(k)``: ``e*(k) = (u_r(k) - sum b_ci e(k-i) + sum a_ci u(k-i))/b_c0``,
@@ -99,8 +100,9 @@ class AntiWindupLaw:
         non-zero (a controller with a pure delay in front cannot recalculate
         its current error).
     ia_as_printed : bool
-        For "IA" only: run eq. 2.49 literally even when ``A_c`` contains the
-        integrator (to show in the lesson why it must be divided out).
+        For "IA" only: run eq. 2.49 literally, on the increments of ``e`` with
+        the whole ``A_c``, to show in the lessons what goes wrong. Without it
+        "IA" requires integral action and divides the integrator out.
 
     The direct form keeps the last ``q`` errors and ``s`` controls
     (``q = len(num) - 1``, ``s = len(den) - 1``), or their increments for IA,
@@ -120,12 +122,18 @@ class AntiWindupLaw:
         # form); otherwise B_c/A_c acting on the increments of e (eq. 2.49).
         self._velocity = False
         self._ib, self._ia = self.b, self.a
-        if scheme == "IA" and not ia_as_printed and len(self.a) > 1:
+        if scheme == "IA" and not ia_as_printed:
             a_arr = np.array(self.a)
-            if abs(a_arr.sum()) < 1e-9 * np.abs(a_arr).sum():
-                q, rem = np.polynomial.polynomial.polydiv(a_arr, [1.0, -1.0])
-                self._velocity = True
-                self._ia = [float(v) for v in q] if q.size else [1.0]
+            if len(self.a) < 2 or abs(a_arr.sum()) > 1e-9 * np.abs(a_arr).sum():
+                raise ValueError(
+                    "antiwindup='IA' needs a controller with integral action (A_c(1) = 0): the incremental "
+                    "algorithm keeps the integrator outside the law, and a law without one forgets its operating "
+                    "point after every clipped sample (the clipped part of each increment is never made up). "
+                    "Use 'ER' or 'RG' for this controller"
+                )
+            q, _ = np.polynomial.polynomial.polydiv(a_arr, [1.0, -1.0])
+            self._velocity = True
+            self._ia = [float(v) for v in q] if q.size else [1.0]
         if scheme in ("ER", "RG") and abs(self.b[0]) < 1e-14:
             raise ValueError(
                 f"antiwindup={scheme!r} divides by b_c0 (eqs. 2.62, 2.71), but this controller has b_c0 = 0; "
@@ -271,13 +279,16 @@ class BackCalculationPID:
     between ``u(k)`` and ``u_r(k)``, so the actuator applies ``u_r(k)`` either
     way and doing the correction at :meth:`correct` gives the same loop.
 
-    ``Tt`` defaults to Åström and Hägglund's rule: ``sqrt(T_i T_d)`` with
-    ``T_i = K_p/K_i`` and ``T_d = K_d/K_p``, or ``T_i`` for a PI.
+    ``Tt`` (the tracking time, seconds) must be given and be at least ``T_s``:
+    with ``T_t < T_s`` Algorithm 1's re-formed control would overshoot
+    ``u_r(k)`` and the two implementations would differ. A common choice is
+    Åström and Hägglund's ``sqrt(T_i T_d)`` of the series PID, which is what
+    :meth:`deadtime.SeriesPID.controller` uses by default.
     """
 
     scheme = "BC"
 
-    def __init__(self, Kp, Ki, Kd, Tf, Ts, Tt=None, method="tustin"):
+    def __init__(self, Kp, Ki, Kd, Tf, Ts, Tt, method="tustin"):
         for name, v in (("Kp", Kp), ("Ki", Ki), ("Kd", Kd), ("Tf", Tf), ("Ts", Ts)):
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
                 raise ValueError(f"{name} must be a finite number, got {v!r}")
@@ -289,12 +300,8 @@ class BackCalculationPID:
             raise ValueError(f"method must be 'tustin' or 'backward', got {method!r}")
         self.Kp, self.Ki, self.Kd, self.Tf, self.Ts = float(Kp), float(Ki), float(Kd), float(Tf), float(Ts)
         self.method = method
-        if Tt is None:
-            Ti = Kp / Ki
-            Td = Kd / Kp if Kp != 0 else 0.0
-            Tt = np.sqrt(Ti * Td) if Ti * Td > 0 else abs(Ti)
-        if isinstance(Tt, bool) or not isinstance(Tt, numbers.Real) or not np.isfinite(Tt) or Tt <= 0:
-            raise ValueError(f"Tt (tracking time, seconds) must be a finite number > 0, got {Tt!r}")
+        if isinstance(Tt, bool) or not isinstance(Tt, numbers.Real) or not np.isfinite(Tt) or Tt < Ts:
+            raise ValueError(f"Tt (tracking time, seconds) must be a finite number >= Ts = {Ts:g}, got {Tt!r}")
         self.Tt = float(Tt)
         if method == "backward" and self.Tf == 0.0 and self.Kd != 0.0:
             raise ValueError("method='backward' with Kd != 0 needs Tf > 0")

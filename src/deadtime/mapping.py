@@ -121,7 +121,10 @@ def control_interval(u_prev, limits, u_y=(-np.inf, np.inf)):
             hi, chi = yhi, "y_max"
         return lo, hi, clo, chi, True
     mid = 0.5 * (ylo + yhi)
-    mid = min(max(mid, lo), hi)
+    if mid >= hi:
+        return hi, hi, chi, chi, False
+    if mid <= lo:
+        return lo, lo, clo, clo, False
     return mid, mid, "y_min", "y_max", False
 
 
@@ -137,6 +140,16 @@ class ConstraintMapping:
         y(k+d+N)`` are kept inside the limits (section 3.2.2 uses ``N = 9``).
     Ts : float, optional
         Sampling period for a continuous model.
+    Fr : (num, den) in z^-1, number or python-control TF, optional
+        Predictor filter. Without it the predictions are the GPC's, started
+        from the measured outputs (eq. 2.27, as section 3.2.1 writes them);
+        for an integrating model they extrapolate the measured slope, so
+        measurement noise makes the bounds on ``u(k)`` jump by far more than
+        the control range. With ``Fr`` they are the DTC-GPC's: the delay-free
+        model started from the filtered prediction ``y_p = S u + F_r y`` of
+        ``y(k+d)`` (:class:`deadtime.DTCGPC`), which filters the noise out of
+        the bounds. ``Fr`` must meet the conditions of
+        :class:`deadtime.FilteredSmithPredictor`.
 
     Use it through a controller (``limits=Limits(..., y=(lo, hi))``,
     ``mapping=ConstraintMapping(model, N)``, see :class:`deadtime.LinearController`),
@@ -145,10 +158,14 @@ class ConstraintMapping:
     ``f`` (the free response), ``g`` (the step response, fixed).
     """
 
-    def __init__(self, model, N, Ts=None):
-        from .gpc import GPC
+    def __init__(self, model, N, Ts=None, Fr=None):
+        from .gpc import DTCGPC, GPC
 
-        self._gpc = GPC(model, N, Nu=1, lam=1.0, Ts=Ts)   # only its predictor is used
+        if Fr is None:
+            self._gpc = GPC(model, N, Nu=1, lam=1.0, Ts=Ts)   # only its predictor is used
+        else:
+            self._gpc = DTCGPC(model, N, Nu=1, lam=1.0, Fr=Fr, Ts=Ts)
+        self.Fr = None if Fr is None else self._gpc.Fr
         self.model = self._gpc.model
         self.N = self._gpc.N
         self.Ts = self._gpc.Ts
@@ -196,7 +213,8 @@ class ConstraintMapping:
         self._gpc.update(u_applied)
 
     def __repr__(self):
-        return f"ConstraintMapping(N={self.N}, d={self.model.d}, Ts={self.Ts:g})"
+        fr = "" if self.Fr is None else ", filtered predictor"
+        return f"ConstraintMapping(N={self.N}, d={self.model.d}, Ts={self.Ts:g}{fr})"
 
 
 class ControlLimiter:

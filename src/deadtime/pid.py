@@ -130,8 +130,9 @@ class SeriesPID:
             ``limits``; an integer ``N`` builds it on the design model
             (``pid_from_fsp`` records it) with horizon ``N``.
         Tt : float, optional
-            Tracking time of back-calculation (default ``sqrt(Ti Td)``, or
-            ``Ti`` for a PI, after Åström and Hägglund).
+            Tracking time of back-calculation, ``>= Ts`` (default
+            ``sqrt(Ti Td)`` of this series PID, or ``Ti`` for a PI, after
+            Åström and Hägglund).
         """
         import control
 

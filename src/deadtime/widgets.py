@@ -360,15 +360,16 @@ _AW_COLORS = {"none": "tab:gray", "IA": "tab:blue", "BC": "tab:green", "ER": "ta
 
 
 def antiwindup_figure(schemes=("none", "IA", "BC", "ER"), u_max=1.0, du_max=None, noise_var=0.0, r_step=0.9,
-                      T0=0.507, seed=1, axes=None):
+                      T0=0.507, Tt=0.68, seed=1, axes=None):
     """PID from the FSP on the plant of eq. 2.65 with a saturating actuator, one line per anti-windup scheme.
 
     ``u`` in ``[0, u_max]`` (and ``|du| <= du_max`` if given), reference step
     ``r_step`` at 12 s as in Fig. 13, optional measurement noise. The output
     axis shows ``y``; the control axis the applied control of each scheme and
     the control the loop without anti-windup wanted (dotted), which is where
-    windup shows. Returns the axes and a dict scheme -> mean error over the
-    last 20 s.
+    windup shows. Back-calculation uses the tracking time ``Tt`` (0.68 s as
+    in section 2.3.3). Returns the axes and a dict scheme -> mean error over
+    the last 20 s.
     """
     import matplotlib.pyplot as plt
 
@@ -382,8 +383,8 @@ def antiwindup_figure(schemes=("none", "IA", "BC", "ER"), u_max=1.0, du_max=None
     first = True
     for name in schemes:
         aw = None if name == "none" else name
-        res = simulate(P, pid.controller(0.1, antiwindup=aw), 60.0, r=step(r_step, 12.0), limits=lim,
-                       noise_var=noise_var, seed=seed)
+        res = simulate(P, pid.controller(0.1, antiwindup=aw, **({"Tt": Tt} if aw == "BC" else {})), 60.0,
+                       r=step(r_step, 12.0), limits=lim, noise_var=noise_var, seed=seed)
         if first:
             ax_y.step(res.t, res.r, where="post", color="0.5", ls="--", lw=1, label="r")
             first = False
