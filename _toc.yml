@@ -15,12 +15,18 @@ parts:
   - caption: Predictive control
     chapters:
       - file: book/mpc/gpc
+  - caption: Constraints
+    chapters:
+      - file: book/constraints/antiwindup
+      - file: book/constraints/mapping
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time
       - file: exercises/02_smith
       - file: exercises/03_pid_from_fsp
       - file: exercises/04_gpc
+      - file: exercises/05_antiwindup
+      - file: exercises/06_mapping
   - caption: Appendix
     chapters:
       - file: book/errata
