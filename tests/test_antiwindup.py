@@ -340,3 +340,26 @@ def test_bad_input_is_refused_with_clear_messages():
         PID13.controller(TS, antiwindup="BC", Tt=0.05)
     with pytest.raises(ValueError, match="mapping=N"):
         dt.SeriesPID(1.0, 1.0, 0.0, 0.1).controller(TS, limits=dt.Limits(y=(0, 1)), mapping=5)
+
+
+@pytest.mark.parametrize("aw", ["ER", "RG"])
+def test_er_and_rg_under_rate_limits_store_what_reproduces_the_applied_control(aw):
+    """Algorithms 2-3 extended to increment limits: the stored e* (or r*) gives exactly u_r(k)."""
+    b, a = PID_COEFFS
+    r, y = _random_run(4)
+    c = dt.LinearController((b, a), Ts=TS, antiwindup=aw)
+    applied = _drive(c, r, y, -0.4, 0.5, du=(-0.05, 0.08))
+    steps = np.diff(np.concatenate([[0.0], applied]))
+    assert np.isclose(steps.max(), 0.08) and np.isclose(steps.min(), -0.05)   # the rate limits bind
+    c.reset()
+    stored = []
+    up = 0.0
+    for rk, yk in zip(r, y):
+        u = c.compute(rk, yk)
+        u = min(max(min(max(u, up - 0.05), up + 0.08), -0.4), 0.5)
+        c.update(u)
+        stored.append(c.path.law._e[0])
+        up = u
+    plain = AntiWindupLaw(b, a)
+    replay = [plain.compute(e) for e in stored]
+    assert np.max(np.abs(np.array(replay) - applied)) < 1e-9
