@@ -19,6 +19,9 @@ Constraints
     (:mod:`deadtime.antiwindup`)
 Predictive control
     :class:`GPC`, :class:`DTCGPC`, :func:`diophantine`, :class:`QPInfeasible`
+The control signal governor
+    :class:`CSG`, :func:`csg_constants`, :func:`pid_from_gpc` (:class:`GPCPID`,
+    :class:`GPCPIDController`)
 Simulation
     :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`
 Indices
@@ -35,6 +38,8 @@ from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
 from .pid import PIDController, SeriesPID, pid_from_fsp
 from .gpc import DTCGPC, GPC, QPInfeasible, diophantine
 from .mapping import ConstraintMapping, control_interval, output_bounds
+from .csg import CSG, csg_constants
+from .pid_gpc import GPCPID, GPCPIDController, pid_from_gpc
 from .signals import Signal, step
 from .simulate import Limits, SimResult, shade_active, simulate
 from .indices import (
@@ -58,6 +63,7 @@ __all__ = [
     "PIDController", "SeriesPID", "pid_from_fsp",
     "GPC", "DTCGPC", "QPInfeasible", "diophantine",
     "ConstraintMapping", "output_bounds", "control_interval",
+    "CSG", "csg_constants", "GPCPID", "GPCPIDController", "pid_from_gpc",
     "Signal", "step", "Limits", "SimResult", "simulate", "shade_active",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",

@@ -294,8 +294,13 @@ class BackCalculationPID:
                 raise ValueError(f"{name} must be a finite number, got {v!r}")
         if Ki == 0:
             raise ValueError("back-calculation needs integral action: Ki must be non-zero")
-        if Tf < 0 or Ts <= 0:
-            raise ValueError(f"Tf must be >= 0 and Ts > 0, got Tf={Tf!r}, Ts={Ts!r}")
+        if Ts <= 0:
+            raise ValueError(f"Ts must be > 0, got {Ts!r}")
+        if Tf < 0 and (method == "tustin" or Tf <= -Ts / 2):
+            raise ValueError(
+                f"Tf = {Tf!r}: the derivative filter must be stable; Tf >= 0, or with method='backward' "
+                f"Tf > -Ts/2 (a discrete PID from a GPC can have a negative filter parameter, eq. 5.48)"
+            )
         if method not in ("tustin", "backward"):
             raise ValueError(f"method must be 'tustin' or 'backward', got {method!r}")
         self.Kp, self.Ki, self.Kd, self.Tf, self.Ts = float(Kp), float(Ki), float(Kd), float(Tf), float(Ts)

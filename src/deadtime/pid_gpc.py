@@ -1,0 +1,275 @@
+"""The PI/PID equivalent to a GPC with ``Nu = 2``, and its control signal governor (thesis section 5.3).
+
+For a first-order model without dead time, ``b0 z^-1/(1 + a1 z^-1)`` (eq. 5.42),
+the unconstrained GPC law (eq. 5.38)
+
+``Δu(k) = l_y1 y(k) + ... + l_u1 Δu(k-1) + ... + (sum v_i) r(k)``
+
+is a 2DOF PI (eqs. 5.43-5.45); for a second-order model (eq. 5.46) it is a
+2DOF PID with a filtered derivative (eqs. 5.47-5.48). The second row of the
+same law predicts the unconstrained *next* increment ``Δu_UC(k+1)``
+(eqs. 5.49-5.51), and the :class:`deadtime.CSG` turns the pair into the
+constrained GPC's move (Figs. 36-37). :func:`pid_from_gpc` computes all of it
+from the GPC tuning; :meth:`GPCPID.controller` builds the loop for
+:func:`deadtime.simulate`, and the alternatives of Fig. 38 for comparison.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .controller import DiscreteController, LinearController
+from .csg import CSG
+from .simulate import Limits
+
+__all__ = ["GPCPID", "GPCPIDController", "pid_from_gpc"]
+
+
+def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None):
+    """The PI/PID, reference filter, predictor and CSG constants of a GPC with ``Nu = 2``.
+
+    Parameters
+    ----------
+    model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
+        First order (``na = 1``, ``nb = 0``) or second order (``na = 2``,
+        ``nb = 1``), without dead time (eqs. 5.42 and 5.46); a continuous
+        plant is sampled with a ZOH.
+    N : int
+        Prediction horizon.
+    lam : float
+        Weight of the control increments (``>= 0``; 0 is allowed, as in section 5.4).
+    Nu : int
+        Control horizon; must be 2 (the CSG solves the constrained problem for two moves).
+    delta : float
+        Weight of the tracking errors (default 1).
+
+    Returns
+    -------
+    GPCPID
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> d = dt.pid_from_gpc(dt.DelayedTF([2.0], [1, 12, 24]), N=10, lam=0.0, Ts=0.02)   # section 5.4
+    >>> print(f"K_du = {d.K_du:.3f}, K_u = {d.K_u:.4f}, lu1_tilde = {d.lu1_tilde:.4f}")
+    K_du = 1.221, K_u = 0.2575, lu1_tilde = 0.2684
+    """
+    from .gpc import GPC
+
+    if Nu != 2:
+        raise ValueError(f"Nu must be 2: the control signal governor solves the constrained GPC for Nu = 2, got {Nu!r}")
+    g = GPC(model, N, Nu=2, lam=lam, delta=delta, Ts=Ts)
+    m = g.model
+    if m.d != 0:
+        raise ValueError(
+            f"the model has a dead time of {m.d} samples: the PI/PID form of eqs. 5.42-5.48 needs d = 0 (with "
+            "dead time the GPC law also uses the d past increments inside the dead time)"
+        )
+    order = (g.na, g.nb)
+    if order not in ((1, 0), (2, 1)):
+        raise ValueError(
+            f"the PI/PID form needs a first-order model (na = 1, nb = 0, eq. 5.42) or a second-order one (na = 2, "
+            f"nb = 1, eq. 5.46); got na = {g.na}, nb = {g.nb}"
+        )
+    return GPCPID(g)
+
+
+class GPCPID:
+    """The result of :func:`pid_from_gpc` (see there). All values are computed from the unrounded model.
+
+    Attributes
+    ----------
+    gpc : GPC
+        The unconstrained GPC the PI/PID reproduces.
+    kind : "PI" or "PID"
+    Kp, Ki, Kd, alpha : float
+        Gains of eq. 5.45 (PI: ``Kd = alpha = 0``) or 5.48, for
+        ``C = Kp + Ki Ts/(1 - z^-1) + Kd/(alpha + Ts/(1 - z^-1))`` (eq. 5.47).
+    l_y, l_u, v : arrays
+        Coefficients of the first row of the law (eq. 5.39); ``v_sum = sum(v)``.
+    ly_tilde, lu1_tilde, v_tilde : array, float, float
+        The predictor of ``Δu_UC(k+1)`` (eqs. 5.49-5.51): ``ly_tilde`` are the
+        coefficients of ``l~_y(z^-1)``, ``lu1_tilde`` is 0 for a PI.
+    K_du, K_u : float
+        CSG gains of eq. 5.34.
+    C, F : (num, den) in powers of z^-1
+        Feedback controller (eq. 5.41) and reference filter (eq. 5.40).
+    """
+
+    def __init__(self, gpc):
+        self.gpc = g = gpc
+        self.Ts = g.Ts
+        self.H = g.H
+        Minv_rows = g.K                            # rows of M^-1 G' Q_delta: m and m~ applied to P_0, P_1, P_2
+        self.l_y = -Minv_rows[0] @ g.S
+        self.l_u = -Minv_rows[0] @ g.F if g.F.shape[1] else np.zeros(0)
+        self.v = Minv_rows[0].copy()
+        self.v_sum = float(self.v.sum())
+        self.ly_tilde = -Minv_rows[1] @ g.S
+        lu_t = -Minv_rows[1] @ g.F if g.F.shape[1] else np.zeros(0)
+        self.lu1_tilde = float(lu_t[0]) if lu_t.size else 0.0
+        self.v_tilde = float(Minv_rows[1].sum())
+        ly, lu = self.l_y, self.l_u
+        Ts = self.Ts
+        if g.na == 1:
+            self.kind = "PI"
+            self.Kp = float(ly[1])                                             # eq. 5.45
+            self.Ki = float((-ly[0] - ly[1]) / Ts)
+            self.Kd = 0.0
+            self.alpha = 0.0
+        else:
+            self.kind = "PID"
+            l1, l2, l3 = (float(v) for v in ly)
+            u1 = float(lu[0])
+            self.Kp = (l2 + 2 * l3 + u1 * (l1 - l3)) / (u1 - 1) ** 2             # eq. 5.48
+            self.Ki = (l1 + l2 + l3) / (Ts * (u1 - 1))
+            self.Kd = Ts * (u1 ** 2 * l1 + u1 * l2 + l3) / (u1 - 1) ** 3
+            self.alpha = u1 * Ts / (1 - u1)
+        self.C = (-ly, np.polynomial.polynomial.polymul([1.0, -1.0], np.concatenate([[1.0], -lu])))   # eq. 5.41
+        self.F = (np.array([-self.v_sum]), ly.copy())                                                   # eq. 5.40
+        csg = CSG(g.H)
+        self.K_du, self.K_u = csg.K_du, csg.K_u
+
+    def pid_polynomials(self):
+        """``Kp + Ki Ts/(1 - z^-1) + Kd/(alpha + Ts/(1 - z^-1))`` (eq. 5.47) as (num, den) in z^-1."""
+        P = np.polynomial.polynomial
+        Ts = self.Ts
+        num = P.polyadd(self.Kp * np.array([1.0, -1.0]), [self.Ki * Ts])
+        den = np.array([1.0, -1.0])
+        if self.kind == "PID":
+            # Kd (1 - z^-1) / ((alpha + Ts) - alpha z^-1)
+            dd = np.array([self.alpha + Ts, -self.alpha])
+            num = P.polyadd(P.polymul(num, dd), P.polymul(self.Kd * np.array([1.0, -1.0]), den))
+            den = P.polymul(den, dd)
+        return num / den[0], den / den[0]
+
+    def controller(self, limits=None, handling="csg", method="exact", Tt=1.0):
+        """A controller for :func:`deadtime.simulate`.
+
+        Parameters
+        ----------
+        limits : Limits, optional
+            Magnitude (``u``) and increment (``du``) limits; output limits are
+            not handled by the CSG and are refused.
+        handling : {"csg", "clip", "bc", None}
+            How the limits are handled (the cases of Fig. 38):
+            ``"csg"``: PI/PID + predictor + CSG (Figs. 36-37), the constrained
+            GPC's move; ``"clip"``: the unconstrained incremental law clipped
+            to the limits (``Δu = sat(Δu_UC(k))``, eq. 5.28 alone);
+            ``"bc"``: the PID of eq. 5.47 with back-calculation (tracking
+            time ``Tt``); None: the linear 2DOF controller, which winds up.
+        method : {"exact", "thesis"}
+            The CSG's method (``handling="csg"`` only).
+        """
+        if limits is None:
+            limits = Limits()
+        if not isinstance(limits, Limits):
+            raise TypeError(f"limits must be a deadtime.Limits, got {type(limits).__name__}")
+        if limits.y is not None:
+            raise ValueError("the CSG handles magnitude and increment limits only; output limits are not supported")
+        if handling in ("csg", "clip"):
+            return GPCPIDController(self, limits, governor=handling, method=method)
+        if handling is None:
+            c = LinearController(self.C, Ts=self.Ts, F=self.F)
+            c.limits = limits
+            return c
+        if handling == "bc":
+            return _BackCalculationGPCPID(self, limits, Tt)
+        raise ValueError(f"handling must be 'csg', 'clip', 'bc' or None, got {handling!r}")
+
+    def __repr__(self):
+        return (f"GPCPID({self.kind}: Kp={self.Kp:.4g}, Ki={self.Ki:.4g}, Kd={self.Kd:.4g}, alpha={self.alpha:.4g}; "
+                f"K_du={self.K_du:.4g}, K_u={self.K_u:.4g})")
+
+
+class _BackCalculationGPCPID(LinearController):
+    """The PID of eq. 5.47 (eq. 2.52 with backward differences) with back-calculation."""
+
+    def __init__(self, design, limits, Tt):
+        self._design, self._Tt = design, Tt
+        super().__init__(design.pid_polynomials(), Ts=design.Ts, F=design.F, antiwindup=None, limits=limits)
+        self.antiwindup = "BC"
+
+    def _law_for(self, antiwindup):
+        from .antiwindup import BackCalculationPID
+
+        d = self._design
+        return BackCalculationPID(d.Kp, d.Ki, d.Kd, d.alpha, d.Ts, Tt=self._Tt, method="backward")
+
+
+class GPCPIDController(DiscreteController):
+    """PI/PID + predictor + control signal governor (Figs. 36-37), built by :meth:`GPCPID.controller`.
+
+    At each sample: the PI/PID in incremental form gives ``Δu_UC(k)``
+    (eq. 5.38), the predictor ``Δu_UC(k+1)`` (eq. 5.49), and the governor
+    the move ``Δu*(k)``; ``u(k) = u(k-1) + Δu*(k)``. The memories hold the
+    *applied* increments, as the GPC's do.
+    """
+
+    def __init__(self, design, limits, governor="csg", method="exact"):
+        super().__init__(design.Ts)
+        self.design = design
+        self.limits = limits
+        self.governor = governor
+        du = limits.du
+        u = limits.u
+        self.csg = CSG(design.H, du_limits=du, u_limits=u, method=method) if governor == "csg" else None
+        self._dlo, self._dhi = du if du is not None else (-np.inf, np.inf)
+        self._ulo, self._uhi = u if u is not None else (-np.inf, np.inf)
+        self._ly = [float(v) for v in design.l_y]
+        self._lyt = [float(v) for v in design.ly_tilde]
+        self._lu1 = float(design.l_u[0]) if design.l_u.size else 0.0
+        self.reset()
+
+    def reset(self):
+        self._y = [0.0] * len(self._ly)
+        self._du_prev = 0.0
+        self.u_prev = 0.0
+        self.u_unconstrained = 0.0
+        self.active_limit = ""
+        self.du_uc = (0.0, 0.0)
+
+    def compute(self, r, y):
+        yh = self._y
+        yh.pop()
+        yh.insert(0, float(y))
+        d = self.design
+        du0 = d.v_sum * r + self._lu1 * self._du_prev          # eq. 5.38
+        du1 = d.v_tilde * r + d.lu1_tilde * self._du_prev      # eq. 5.49
+        for c0, c1, v in zip(self._ly, self._lyt, yh):
+            du0 += c0 * v
+            du1 += c1 * v
+        self.du_uc = (du0, du1)
+        self.u_unconstrained = self.u_prev + du0
+        up = self.u_prev
+        if self.csg is not None:
+            du = self.csg.step(du0, du1, up)
+        else:                                                 # clipping, eq. 5.28
+            lo = max(self._dlo, self._ulo - up)
+            hi = min(self._dhi, self._uhi - up)
+            du = lo if du0 < lo else (hi if du0 > hi else du0)
+        self.active_limit = self._which(du, du0, up)
+        return up + du
+
+    def _which(self, du, du0, up):
+        if abs(du - du0) <= 1e-12 * max(1.0, abs(du0)):
+            return ""
+        u = up + du
+        tol = 1e-9
+        if u >= self._uhi - tol * max(1.0, abs(self._uhi)):
+            return "u_max"
+        if u <= self._ulo + tol * max(1.0, abs(self._ulo)):
+            return "u_min"
+        if du >= self._dhi - tol * max(1.0, abs(self._dhi)):
+            return "du_max"
+        if du <= self._dlo + tol * max(1.0, abs(self._dlo)):
+            return "du_min"
+        return "u_next" if self.governor == "csg" else ""
+
+    def update(self, u_applied):
+        self._du_prev = float(u_applied) - self.u_prev
+        self.u_prev = float(u_applied)
+
+    def __repr__(self):
+        m = f", method={self.csg.method!r}" if self.csg is not None else ""
+        return f"GPCPIDController({self.design.kind}, governor={self.governor!r}{m}, Ts={self.Ts:g})"
