@@ -120,3 +120,19 @@ def test_mapping_figure_keeps_the_output_inside_with_mapping():
     plt.close("all")
     box = mapping_explorer()
     assert box.children[0].children[2].value == "ER"
+
+
+def test_csg_figure_draws_the_polygon_and_both_answers():
+    import matplotlib.pyplot as plt
+
+    from deadtime.widgets import csg_explorer, csg_figure
+
+    ax, ans = csg_figure()
+    assert ans["exact"] == pytest.approx(-0.74, abs=1e-9) and ans["thesis"] == pytest.approx(-0.6888, abs=1e-4)
+    labels = [h.get_label() for h in ax.get_legend().legend_handles]
+    assert "feasible polygon" in labels and any(lab.startswith("Algorithm 7: du(k)") for lab in labels)
+    ax, ans2 = csg_figure(transformed=True)
+    assert ans2 == ans
+    plt.close("all")
+    box = csg_explorer()
+    assert [w.description for w in box.children[0].children] == ["du_UC(k)", "du_UC(k+1)"]

@@ -22,7 +22,8 @@ from .signals import step
 
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
            "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer",
-           "antiwindup_figure", "antiwindup_explorer", "mapping_figure", "mapping_explorer"]
+           "antiwindup_figure", "antiwindup_explorer", "mapping_figure", "mapping_explorer",
+           "csg_figure", "csg_explorer"]
 
 
 def _pi(Kc, Ti):
@@ -499,3 +500,115 @@ def mapping_explorer():
     out = ipw.interactive_output(draw, {"T0": sT, "N": sN, "y_max": sY, "u_max": sU, "du_max": sD, "antiwindup": aw,
                                         "gain_error": sK, "delay_error": sL})
     return ipw.VBox([ipw.HBox([sT, sN, aw]), ipw.HBox([sY, sU, sD]), ipw.HBox([sK, sL]), out])
+
+
+def _polygon(du, ul, u_prev):
+    """Vertices (counter-clockwise) of the feasible polygon of Fig. 29 in the (du(k), du(k+1)) plane."""
+    dlo, dhi = du
+    c, e = ul[0] - u_prev, ul[1] - u_prev
+    pts = [(dlo, dlo), (dhi, dlo), (dhi, dhi), (dlo, dhi)]
+    # clip the increment box by the four magnitude half-planes (Sutherland-Hodgman)
+    for a, b in (((1, 0), e), ((-1, 0), -c), ((1, 1), e), ((-1, -1), -c)):
+        out = []
+        for i, p in enumerate(pts):
+            q = pts[(i + 1) % len(pts)]
+            fp = a[0] * p[0] + a[1] * p[1] - b
+            fq = a[0] * q[0] + a[1] * q[1] - b
+            if fp <= 0:
+                out.append(p)
+            if fp * fq < 0:
+                t = fp / (fp - fq)
+                out.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
+        pts = out
+    return np.array(pts)
+
+
+def csg_figure(du_uc=(0.81, -2.83), u_prev=0.74, H=None, du_limits=(-1.0, 1.0), u_limits=(0.0, 14.0),
+               transformed=False, ax=None):
+    """The constrained GPC move for Nu = 2 drawn in the (du(k), du(k+1)) plane (Figs. 29-35).
+
+    The feasible polygon (increment box and magnitude band, which moves with
+    ``u(k-1)``), level ellipses of the cost centred at the unconstrained
+    optimum, the QP optimum (the exact CSG), and the answer of Algorithm 7
+    with its conjugate projection line. ``transformed=True`` draws the same
+    in the coordinates ``H^(1/2) du``, where the ellipses are circles and the
+    optimum is the Euclidean projection (Fig. 31). ``H`` defaults to the
+    Hessian of the case study of section 5.4. Returns the axis and a dict
+    with both answers.
+    """
+    import matplotlib.pyplot as plt
+    from scipy.linalg import sqrtm
+
+    from .csg import CSG
+    from .gpc import GPC
+
+    if H is None:
+        H = GPC(DelayedTF([2.0], [1.0, 12.0, 24.0]), 10, 2, 0.0, Ts=0.02).H
+    H = np.asarray(H, dtype=float)
+    xuc = np.asarray(du_uc, dtype=float)
+    ex = CSG(H, du_limits, u_limits, method="exact")
+    th = CSG(H, du_limits, u_limits, method="thesis")
+    x1e = ex.step(xuc[0], xuc[1], u_prev)
+    x1t = th.step(xuc[0], xuc[1], u_prev)
+    # the second coordinate of the optimum: best x2 for the exact x1 (the cost is convex along x2)
+    c, e = u_limits[0] - u_prev, u_limits[1] - u_prev
+
+    def best_x2(x1):
+        x2 = xuc[1] - H[0, 1] / H[1, 1] * (x1 - xuc[0])
+        return float(np.clip(x2, max(du_limits[0], c - x1), min(du_limits[1], e - x1)))
+
+    xe = np.array([x1e, best_x2(x1e)])
+    xt = np.array([x1t, best_x2(x1t)])
+    T = np.real(sqrtm(H / np.linalg.norm(H))) if transformed else np.eye(2)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.2, 5.6))
+    poly = _polygon(du_limits, u_limits, u_prev) @ T.T
+    ax.fill(poly[:, 0], poly[:, 1], color="tab:green", alpha=0.18, label="feasible polygon")
+    ax.plot(np.r_[poly[:, 0], poly[0, 0]], np.r_[poly[:, 1], poly[0, 1]], color="tab:green", lw=1)
+    # level sets through the optimum and a few more
+    J = lambda x: float((x - xuc) @ H @ (x - xuc))  # noqa: E731
+    L = np.linalg.cholesky(np.linalg.inv(H))
+    th_ = np.linspace(0, 2 * np.pi, 200)
+    circle = np.vstack([np.cos(th_), np.sin(th_)])
+    for k, level in enumerate(np.sqrt(J(xe)) * np.array([0.5, 1.0, 1.5])):
+        pts = (xuc[:, None] + level * (L @ circle)).T @ T.T
+        ax.plot(pts[:, 0], pts[:, 1], color="0.4", lw=1.2 if k == 1 else 0.6, ls="-" if k == 1 else ":",
+                label="cost level through the optimum" if k == 1 else None)
+    p = lambda x: x @ T.T  # noqa: E731
+    ax.plot(*p(xuc), "k*", ms=11, label="unconstrained optimum")
+    ax.plot(*p(xe), "o", color="tab:blue", ms=8, label=f"QP optimum: du(k) = {x1e:.4g}")
+    if abs(x1t - x1e) > 1e-9:
+        ax.plot(*p(xt), "x", color="tab:red", ms=9, mew=2, label=f"Algorithm 7: du(k) = {x1t:.4g}")
+    else:
+        ax.plot([], [], "x", color="tab:red", label="Algorithm 7: the same")
+    span = np.ptp(np.vstack([poly, p(xuc)[None, :], p(xe)[None, :]]), axis=0).max()
+    ctr = 0.5 * (np.vstack([poly, p(xuc)[None, :]]).min(axis=0) + np.vstack([poly, p(xuc)[None, :]]).max(axis=0))
+    ax.set_xlim(ctr[0] - 0.65 * span, ctr[0] + 0.65 * span)
+    ax.set_ylim(ctr[1] - 0.65 * span, ctr[1] + 0.65 * span)
+    ax.set_aspect("equal")
+    lab = ("H^(1/2) du" if transformed else "du")
+    ax.set_xlabel(f"{lab} (k)")
+    ax.set_ylabel(f"{lab} (k+1)")
+    ax.set_title(f"u(k-1) = {u_prev:g}" + (", transformed coordinates" if transformed else ""))
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return ax, {"exact": x1e, "thesis": x1t}
+
+
+def csg_explorer(du_uc=(0.81, -2.83), u_prev=0.74):
+    """Sliders for the unconstrained optimum and u(k-1), redrawing :func:`csg_figure`."""
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    s0 = ipw.FloatSlider(value=du_uc[0], min=-4, max=4, step=0.05, description="du_UC(k)", continuous_update=False)
+    s1 = ipw.FloatSlider(value=du_uc[1], min=-4, max=4, step=0.05, description="du_UC(k+1)", continuous_update=False)
+    su = ipw.FloatSlider(value=u_prev, min=0.0, max=14.0, step=0.1, description="u(k-1)", continuous_update=False)
+    tr = ipw.Checkbox(value=False, description="H^(1/2) coordinates")
+
+    def draw(a, b, u, transformed):
+        _, ans = csg_figure((a, b), u, transformed=transformed)
+        plt.show()
+        print(f"QP optimum du(k) = {ans['exact']:.5f};  Algorithm 7: {ans['thesis']:.5f}")
+
+    out = ipw.interactive_output(draw, {"a": s0, "b": s1, "u": su, "transformed": tr})
+    return ipw.VBox([ipw.HBox([s0, s1]), ipw.HBox([su, tr]), out])
