@@ -19,6 +19,9 @@ parts:
     chapters:
       - file: book/constraints/antiwindup
       - file: book/constraints/mapping
+  - caption: The control signal governor
+    chapters:
+      - file: book/csg/csg
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time
@@ -27,6 +30,7 @@ parts:
       - file: exercises/04_gpc
       - file: exercises/05_antiwindup
       - file: exercises/06_mapping
+      - file: exercises/07_csg
   - caption: Appendix
     chapters:
       - file: book/errata

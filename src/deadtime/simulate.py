@@ -82,7 +82,8 @@ class SimResult:
     ``active`` names, per sample, the limit that set ``u_applied``: the
     actuator's ("u_min", "u_max", "du_min", "du_max") when it changed ``u``,
     otherwise the one the controller reports (its ``active_limit``, which
-    can also be "y_min"/"y_max"), or "" when none did. ``saturated`` is True
+    can also be "y_min"/"y_max", or "u_next" when a control signal governor
+    moved ``u(k)`` because of a limit on the next move), or "" when none did. ``saturated`` is True
     where the actuator changed the control; ``constrained`` where any limit
     was active.
     """
@@ -162,26 +163,32 @@ class SimResult:
         return axes
 
 
-_SHADE = {"u": "tab:red", "du": "tab:orange", "y": "tab:purple"}
+_SHADE = {"u": ("tab:red", "u limit active"), "du": ("tab:orange", "du limit active"),
+          "y": ("tab:purple", "y limit active"), "next": ("tab:green", "governor acting for u(k+1)")}
+
+
+def _kind(code):
+    return "next" if code == "u_next" else code.split("_")[0]
 
 
 def shade_active(ax, res, alpha=0.15):
     """Shade, on ``ax``, the samples of a :class:`SimResult` at which a limit was active.
 
     Magnitude limits in red, rate limits in orange, output limits (enforced
-    by the controller) in purple; one legend entry per kind that occurs.
+    by the controller) in purple, and in green the samples where a control
+    signal governor changed ``u(k)`` for the sake of the next move
+    (``"u_next"``); one legend entry per kind that occurs.
     """
-    kinds = np.array([a.split("_")[0] for a in res.active])
+    kinds = np.array([_kind(a) for a in res.active])
     t, Ts = res.t, res.Ts
-    for kind, color in _SHADE.items():
+    for kind, (color, label) in _SHADE.items():
         on = kinds == kind
         if not on.any():
             continue
         edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
         first = True
         for a, b in zip(edges[::2], edges[1::2]):
-            ax.axvspan(t[a], t[b - 1] + Ts, color=color, alpha=alpha, lw=0,
-                       label=f"{kind} limit active" if first else None)
+            ax.axvspan(t[a], t[b - 1] + Ts, color=color, alpha=alpha, lw=0, label=label if first else None)
             first = False
     return ax
 

@@ -530,7 +530,9 @@ def csg_figure(du_uc=(0.81, -2.83), u_prev=0.74, H=None, du_limits=(-1.0, 1.0), 
     The feasible polygon (increment box and magnitude band, which moves with
     ``u(k-1)``), level ellipses of the cost centred at the unconstrained
     optimum, the QP optimum (the exact CSG), and the answer of Algorithm 7
-    with its conjugate projection line. ``transformed=True`` draws the same
+    with its conjugate projection (the line ``l_2`` of Figs. 32-35, dashed,
+    up to the edge it projects on; its marker uses the best ``du(k+1)`` for
+    Algorithm 7's ``du(k)``, since the algorithm computes only the first). ``transformed=True`` draws the same
     in the coordinates ``H^(1/2) du``, where the ellipses are circles and the
     optimum is the Euclidean projection (Fig. 31). ``H`` defaults to the
     Hessian of the case study of section 5.4. Returns the axis and a dict
@@ -577,6 +579,21 @@ def csg_figure(du_uc=(0.81, -2.83), u_prev=0.74, H=None, du_limits=(-1.0, 1.0), 
     p = lambda x: x @ T.T  # noqa: E731
     ax.plot(*p(xuc), "k*", ms=11, label="unconstrained optimum")
     ax.plot(*p(xe), "o", color="tab:blue", ms=8, label=f"QP optimum: du(k) = {x1e:.4g}")
+    # Algorithm 7's correction: along the line l2 (conjugate to the main active edge) onto that edge
+    u1max, u1min = u_limits[1] - u_prev - xuc[0], u_limits[0] - u_prev - xuc[0]
+    dlo, dhi = du_limits
+    edge = None
+    if xuc[1] > min(dhi, u1max):
+        edge = ("du", dhi) if dhi < u1max else ("u", e)
+    elif xuc[1] < max(dlo, u1min):
+        edge = ("du", dlo) if dlo > u1min else ("u", c)
+    if edge is not None:
+        k = th.K_du if edge[0] == "du" else th.K_u
+        sat = min(max(xuc[1], max(dlo, u1min)), min(dhi, u1max))
+        x1p = xuc[0] + (xuc[1] - sat) / k
+        x2p = edge[1] if edge[0] == "du" else edge[1] - x1p
+        seg = np.array([xuc, [x1p, x2p]]) @ T.T
+        ax.plot(seg[:, 0], seg[:, 1], "--", color="tab:red", lw=1, label="Algorithm 7's projection (line l2)")
     if abs(x1t - x1e) > 1e-9:
         ax.plot(*p(xt), "x", color="tab:red", ms=9, mew=2, label=f"Algorithm 7: du(k) = {x1t:.4g}")
     else:
