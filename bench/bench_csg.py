@@ -9,6 +9,8 @@ and worst case in MATLAB: quadprog 1200 / 2600 us, the CSG 2 / 7 us).
   CSG.step (exact, thesis)   pure Python floats, constants precomputed
   CSG.batch                  numpy, all instances at once (time per instance)
   DAQP                       dense active-set QP solver, matrices built once, bounds per move
+                             (written into preallocated arrays, the fastest call from Python, or
+                             as fresh arrays, as code usually does)
   quadprog                   dense Goldfarb-Idnani solver, the same QP
   cvxpy                      parametrized problem (cp.Parameter), re-solved with Clarabel
 
@@ -91,6 +93,19 @@ def solvers(H, lim):
         hi = np.array([dhi, dhi, uhi - u, uhi - u])
         return daqp.solve(Hc, q, A, hi, lo, sense)[0][0]
 
+    # the fastest way to call it from Python: preallocated arrays, only the changing entries written
+    h = Hc.tolist()
+    q0 = np.zeros(2)
+    lo0 = np.array([dlo, dlo, 0.0, 0.0])
+    hi0 = np.array([dhi, dhi, 0.0, 0.0])
+
+    def with_daqp_inplace(a, b, u):
+        q0[0] = -(h[0][0] * a + h[0][1] * b)
+        q0[1] = -(h[1][0] * a + h[1][1] * b)
+        lo0[2] = lo0[3] = ulo - u
+        hi0[2] = hi0[3] = uhi - u
+        return daqp.solve(Hc, q0, A, hi0, lo0, sense)[0][0]
+
     C = np.vstack([A, -A]).T.copy()
 
     def with_quadprog(a, b, u):
@@ -121,7 +136,8 @@ def solvers(H, lim):
         f = 1.0 - gpc.G @ np.array([a, b])             # a free response whose unconstrained move is (a, b)
         return gpc.solve_qp(f, 1.0, u)[0][0]
 
-    return {"DAQP (bare solver call)": with_daqp, "quadprog (bare solver call)": with_quadprog,
+    return {"DAQP, arrays written in place": with_daqp_inplace, "DAQP, arrays built per call": with_daqp,
+            "quadprog (bare solver call)": with_quadprog,
             "GPC.solve_qp (QP built per move, DAQP)": with_gpc, "cvxpy (Clarabel, parameters)": with_cvxpy}
 
 

@@ -181,13 +181,14 @@ class CSG:
         def step(du_uc0, du_uc1, u_prev):
             c = ulo - u_prev
             e = uhi - u_prev
+            s = du_uc0 + du_uc1
+            if dlo <= du_uc1 <= dhi and c <= s <= e and dlo <= du_uc0 <= dhi and c <= du_uc0 <= e:
+                return du_uc0                   # the unconstrained optimum is feasible
             a1 = dlo if dlo > c else c
             b1 = dhi if dhi < e else e
-            s = du_uc0 + du_uc1
-            if a1 <= du_uc0 <= b1 and dlo <= du_uc1 <= dhi and c <= s <= e:
-                return du_uc0                   # the unconstrained optimum is feasible
             # On each violated line: the H-projection of x_UC. If it lies inside the polygon it is the
-            # optimum; otherwise clamp it to the line's segment and keep the cheapest such point.
+            # optimum; otherwise clamp it to the line's segment: that point is a vertex, and if its
+            # KKT multipliers are >= 0 it is the optimum too. Otherwise keep the cheapest such point.
             # (The three blocks are written out rather than looped: this is the hot path.)
             best_x, best_j = du_uc0, inf
             if du_uc0 > b1 or du_uc0 < a1:      # the line x1 = b1 (or a1)
@@ -201,9 +202,18 @@ class CSG:
                     hi = dhi
                 if lo <= x2 <= hi:
                     return x1
-                x2 = lo if x2 < lo else hi
+                if x2 < lo:
+                    x2, by_rate = lo, lo == dlo
+                else:
+                    x2, by_rate = hi, hi == dhi
                 d1 = x1 - du_uc0
                 d2 = x2 - du_uc1
+                # KKT at this vertex: the multiplier of the x1 bound must be >= 0 (that of the second
+                # constraint is, since x2 is optimal along the line); then the vertex is the optimum.
+                g1 = h11 * d1 + h12 * d2
+                m1 = -g1 if by_rate else h12 * d1 + h22 * d2 - g1
+                if (m1 >= 0.0) if du_uc0 > b1 else (m1 <= 0.0):
+                    return x1
                 best_x, best_j = x1, d1 * (h11 * d1 + h12x2 * d2) + h22 * d2 * d2
             if du_uc1 > dhi or du_uc1 < dlo:    # the line x2 = dhi (or dlo)
                 x2 = dhi if du_uc1 > dhi else dlo
@@ -217,9 +227,16 @@ class CSG:
                     x1 = du_uc0 - r1 * (x2 - du_uc1)
                     if lo <= x1 <= hi:
                         return x1
-                    x1 = lo if x1 < lo else hi
+                    if x1 < lo:
+                        x1, by_x1 = lo, lo == a1
+                    else:
+                        x1, by_x1 = hi, hi == b1
                     d1 = x1 - du_uc0
                     d2 = x2 - du_uc1
+                    g2 = h12 * d1 + h22 * d2
+                    m2 = -g2 if by_x1 else h11 * d1 + h12 * d2 - g2      # KKT multiplier of the x2 bound
+                    if (m2 >= 0.0) if du_uc1 > dhi else (m2 <= 0.0):
+                        return x1
                     j = d1 * (h11 * d1 + h12x2 * d2) + h22 * d2 * d2
                     if j < best_j:
                         best_x, best_j = x1, j
@@ -235,9 +252,16 @@ class CSG:
                     x1 = du_uc0 + w * (t - s)
                     if lo <= x1 <= hi:
                         return x1
-                    x1 = lo if x1 < lo else hi
+                    if x1 < lo:
+                        x1, by_x1 = lo, lo == a1
+                    else:
+                        x1, by_x1 = hi, hi == b1
                     d1 = x1 - du_uc0
                     d2 = t - x1 - du_uc1
+                    # KKT multiplier of the sum bound: from the component the other constraint leaves free
+                    m3 = -(h12 * d1 + h22 * d2) if by_x1 else -(h11 * d1 + h12 * d2)
+                    if (m3 >= 0.0) if s > e else (m3 <= 0.0):
+                        return x1
                     if d1 * (h11 * d1 + h12x2 * d2) + h22 * d2 * d2 < best_j:
                         best_x = x1
             return best_x
