@@ -62,7 +62,7 @@ def timed(fn, X):
     """Results, the mean time per call from one bulk loop, and per-call times (for p99 and the worst case).
 
     Timing every call adds the clock's own cost (about 0.1 us), so the mean comes from the bulk loop."""
-    rows = [tuple(r) for r in X]
+    rows = [tuple(r) for r in X.tolist()]       # Python floats, as a control loop passes them
     t0 = time.perf_counter()
     for a, b, u in rows:
         fn(a, b, u)

@@ -125,7 +125,9 @@ class CSG:
 
     Notes
     -----
-    ``step`` does not validate its arguments, to stay fast. ``u_prev`` must
+    ``step`` does not validate its arguments, to stay fast. Pass Python
+    floats: numpy scalars (``x[0]`` of an array) make its arithmetic about
+    three times slower; ``array.tolist()`` converts a whole history at once. ``u_prev`` must
     lie inside ``u_limits`` (the control applied at the previous sample
     always does when the actuator has the same limits); otherwise the
     polygon can be empty and the result is meaningless. :meth:`batch`
