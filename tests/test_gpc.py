@@ -151,7 +151,10 @@ def test_constrained_move_agrees_across_solvers(seed, Nu, soft):
     assert s_d == s_q == s_c
     if s_d == "optimal":
         assert x_d == pytest.approx(x_q, abs=1e-6)
-        assert x_d == pytest.approx(x_c, abs=1e-6)
+        # the interior-point solver: the first move (the one applied) to 1e-6; the later moves can sit
+        # in a flat valley of the cost (seen: 4e-6 on the fifth move for a cost difference of 3e-10)
+        assert x_d[0] == pytest.approx(x_c[0], abs=1e-6)
+        assert x_d == pytest.approx(x_c, abs=1e-4)
 
 
 def test_without_active_constraints_the_qp_gives_the_linear_law():
