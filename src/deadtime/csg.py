@@ -161,7 +161,9 @@ class CSG:
         self._r1 = h12 / h11                    # on x2 = const: x1 = x1_uc - r1 (x2 - x2_uc)
         self._r2 = h12 / h22                    # on x1 = const: x2 = x2_uc - r2 (x1 - x1_uc)
         self._w = float((Hi[0, 0] + Hi[0, 1]) / Hi.sum())   # on x1 + x2 = const: x1 = x1_uc + w (s - s_uc)
-        self.step = self._make_step_exact() if method == "exact" else self._make_step_thesis()
+        step = self._make_step_exact() if method == "exact" else self._make_step_thesis()
+        step.__doc__ = CSG.step.__doc__
+        self.step = step
 
     def __repr__(self):
         return (f"CSG(method={self.method!r}, du_limits={self.du_limits}, u_limits={self.u_limits}, "
