@@ -70,13 +70,14 @@ def check_scheme(scheme, allow_bc=True):
     return scheme
 
 
-def _coeffs(num, den):
+def _normalized(num, den):
+    """Coefficients in powers of z^-1 as float lists, ``den[0]`` scaled to 1, trailing zeros dropped."""
     b = [float(v) for v in np.atleast_1d(np.asarray(num, dtype=float))]
     a = [float(v) for v in np.atleast_1d(np.asarray(den, dtype=float))]
     if not a or a[0] == 0.0:
-        raise ValueError("the controller denominator A_c must have a non-zero leading coefficient")
+        raise ValueError("den[0] (the leading denominator coefficient) must be non-zero")
     if not all(np.isfinite(b)) or not all(np.isfinite(a)):
-        raise ValueError("controller coefficients must be finite")
+        raise ValueError("filter coefficients must be finite")
     a0 = a[0]
     b = [v / a0 for v in b]
     a = [v / a0 for v in a]
@@ -116,7 +117,7 @@ class AntiWindupLaw:
                  "_ib", "_ia", "_velocity")
 
     def __init__(self, num, den, scheme=None, *, ia_as_printed=False):
-        self.b, self.a = _coeffs(num, den)
+        self.b, self.a = _normalized(num, den)
         scheme = check_scheme(scheme, allow_bc=False)
         # IA: the law of the increments. With an integrator in A_c it is B_c/A' acting on e (velocity
         # form); otherwise B_c/A_c acting on the increments of e (eq. 2.49).
@@ -229,7 +230,7 @@ class ReferenceFilter:
     __slots__ = ("b", "a", "_r", "_rf")
 
     def __init__(self, num, den):
-        self.b, self.a = _coeffs(num, den)
+        self.b, self.a = _normalized(num, den)
         self.reset()
 
     @property

@@ -30,6 +30,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from .antiwindup import _normalized
+
 __all__ = ["Controller", "DiscreteController", "LinearController", "DiscreteFilter", "PathOutputs"]
 
 
@@ -86,18 +88,10 @@ class DiscreteFilter:
     __slots__ = ("b", "a", "z", "n")
 
     def __init__(self, num, den):
-        num = [float(v) for v in np.atleast_1d(np.asarray(num, dtype=float))]
-        den = [float(v) for v in np.atleast_1d(np.asarray(den, dtype=float))]
-        if not den or den[0] == 0:
-            raise ValueError("den[0] must be non-zero")
-        if not all(np.isfinite(num)) or not all(np.isfinite(den)):
-            raise ValueError("filter coefficients must be finite")
-        n = max(len(num), len(den))
-        num += [0.0] * (n - len(num))
-        den += [0.0] * (n - len(den))
-        a0 = den[0]
-        self.b = [v / a0 for v in num]
-        self.a = [v / a0 for v in den]
+        b, a = _normalized(num, den)
+        n = max(len(b), len(a))
+        self.b = b + [0.0] * (n - len(b))
+        self.a = a + [0.0] * (n - len(a))
         self.n = n
         self.z = [0.0] * (n - 1)
 

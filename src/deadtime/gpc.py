@@ -38,7 +38,7 @@ from numpy.polynomial import polynomial as npoly
 
 from .controller import DiscreteController
 from .discretize import DiscreteModel
-from .simulate import Limits
+from .simulate import Limits, limit_code
 from .smith import FilteredSmithPredictor, _as_model, _zeros_inside_unit_disc
 
 __all__ = ["GPC", "DTCGPC", "diophantine", "QPInfeasible"]
@@ -411,18 +411,9 @@ class GPC(DiscreteController):
     def _active(self, du, f):
         """The limit the first move sits on ("" if none): magnitude, then rate, then predicted output."""
         lim = self.limits
-        u = self.u_prev + du
-        tol = 1e-7
-        if lim.u is not None:
-            if u >= lim.u[1] - tol * max(1.0, abs(lim.u[1])):
-                return "u_max"
-            if u <= lim.u[0] + tol * max(1.0, abs(lim.u[0])):
-                return "u_min"
-        if lim.du is not None:
-            if du >= lim.du[1] - tol * max(1.0, abs(lim.du[1])):
-                return "du_max"
-            if du <= lim.du[0] + tol * max(1.0, abs(lim.du[0])):
-                return "du_min"
+        code = limit_code(self.u_prev + du, du, lim, tol=1e-7)
+        if code:
+            return code
         if lim.y is not None and self._last_x is not None:
             y_hat = self.G @ self._last_x + f
             if np.max(y_hat) >= lim.y[1] - 1e-6 * max(1.0, abs(lim.y[1])):

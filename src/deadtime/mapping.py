@@ -170,7 +170,6 @@ class ConstraintMapping:
         self.N = self._gpc.N
         self.Ts = self._gpc.Ts
         self.g = self._gpc.G[:, 0].copy()
-        self._S, self._F = self._gpc.S, self._gpc.F
         # what output_bounds does at every sample, prepared once: the samples u(k) moves, 1/g, signs
         scale = max(float(np.max(np.abs(self.g))), 1e-300)
         self._use = np.abs(self.g) > 1e-12 * scale
@@ -185,7 +184,7 @@ class ConstraintMapping:
     def free_response(self, y):
         """Push the measured ``y(k)`` and return the free response ``f`` (length N)."""
         y1, u1 = self._gpc._history_for_prediction(float(y))   # the GPC's own memory of y and du
-        self.f = self._gpc.free_response(y1, u1) if u1.size else self._S @ y1
+        self.f = self._gpc.free_response(y1, u1)
         return self.f
 
     def bounds(self, y, u_prev, y_limits):

@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import DiscreteController, LinearController
-from .csg import CSG
-from .simulate import Limits
+from .csg import CSG, csg_constants
+from .simulate import Limits, limit_code
 
 __all__ = ["GPCPID", "GPCPIDController", "pid_from_gpc"]
 
@@ -100,15 +100,14 @@ class GPCPID:
         self.gpc = g = gpc
         self.Ts = g.Ts
         self.H = g.H
-        Minv_rows = g.K                            # rows of M^-1 G' Q_delta: m and m~ applied to P_0, P_1, P_2
-        self.l_y = -Minv_rows[0] @ g.S
-        self.l_u = -Minv_rows[0] @ g.F if g.F.shape[1] else np.zeros(0)
-        self.v = Minv_rows[0].copy()
+        # first row of the law (eq. 5.39): the GPC's own coefficients
+        self.l_y, self.l_u, self.v = g.l_y, g.l_u, g.v
         self.v_sum = float(self.v.sum())
-        self.ly_tilde = -Minv_rows[1] @ g.S
-        lu_t = -Minv_rows[1] @ g.F if g.F.shape[1] else np.zeros(0)
-        self.lu1_tilde = float(lu_t[0]) if lu_t.size else 0.0
-        self.v_tilde = float(Minv_rows[1].sum())
+        # second row (eq. 5.50): the same construction with the second row of the gain K = M^-1 G' Q_delta
+        k2 = g.K[1]
+        self.ly_tilde = -k2 @ g.S
+        self.lu1_tilde = float(-k2 @ g.F[:, 0]) if g.F.shape[1] else 0.0
+        self.v_tilde = float(k2.sum())
         ly, lu = self.l_y, self.l_u
         Ts = self.Ts
         if g.na == 1:
@@ -127,8 +126,8 @@ class GPCPID:
             self.alpha = u1 * Ts / (1 - u1)
         self.C = (-ly, np.polynomial.polynomial.polymul([1.0, -1.0], np.concatenate([[1.0], -lu])))   # eq. 5.41
         self.F = (np.array([-self.v_sum]), ly.copy())                                                   # eq. 5.40
-        csg = CSG(g.H)
-        self.K_du, self.K_u = csg.K_du, csg.K_u
+        k = csg_constants(g.H)
+        self.K_du, self.K_u = float(k["K_du"]), float(k["K_u"])
 
     def pid_polynomials(self):
         """``Kp + Ki Ts/(1 - z^-1) + Kd/(alpha + Ts/(1 - z^-1))`` (eq. 5.47) as (num, den) in z^-1."""
@@ -254,17 +253,8 @@ class GPCPIDController(DiscreteController):
     def _which(self, du, du0, up):
         if abs(du - du0) <= 1e-12 * max(1.0, abs(du0)):
             return ""
-        u = up + du
-        tol = 1e-9
-        if u >= self._uhi - tol * max(1.0, abs(self._uhi)):
-            return "u_max"
-        if u <= self._ulo + tol * max(1.0, abs(self._ulo)):
-            return "u_min"
-        if du >= self._dhi - tol * max(1.0, abs(self._dhi)):
-            return "du_max"
-        if du <= self._dlo + tol * max(1.0, abs(self._dlo)):
-            return "du_min"
-        return "u_next" if self.governor == "csg" else ""
+        code = limit_code(up + du, du, self.limits, tol=1e-9)
+        return code or ("u_next" if self.governor == "csg" else "")
 
     def update(self, u_applied):
         self._du_prev = float(u_applied) - self.u_prev

@@ -29,7 +29,7 @@ from .discretize import _check_ts, zoh_state_space
 from .plants import as_delayed_tf
 from .signals import as_signal_array
 
-__all__ = ["Limits", "SimResult", "simulate", "shade_active"]
+__all__ = ["Limits", "SimResult", "simulate", "shade_active", "limit_code"]
 
 
 def _pair(value, name):
@@ -66,6 +66,19 @@ class Limits:
         object.__setattr__(self, "y", _pair(self.y, "Limits.y"))
         if self.du is not None and not (self.du[0] <= 0.0 <= self.du[1]):
             raise ValueError(f"Limits.du must contain 0 (holding u must be allowed), got {self.du}")
+
+
+def limit_code(u, du, limits, tol=1e-9):
+    """Which magnitude or increment limit ``u`` (= ``u(k-1) + du``) sits on: "u_max", "u_min", "du_max",
+    "du_min" (tested in this order, within a relative ``tol``) or ""."""
+    for pair, value, names in ((limits.u, u, ("u_min", "u_max")), (limits.du, du, ("du_min", "du_max"))):
+        if pair is not None:
+            lo, hi = pair
+            if value >= hi - tol * max(1.0, abs(hi)):
+                return names[1]
+            if value <= lo + tol * max(1.0, abs(lo)):
+                return names[0]
+    return ""
 
 
 @dataclass
