@@ -363,3 +363,10 @@ def test_er_and_rg_under_rate_limits_store_what_reproduces_the_applied_control(a
     plain = AntiWindupLaw(b, a)
     replay = [plain.compute(e) for e in stored]
     assert np.max(np.abs(np.array(replay) - applied)) < 1e-9
+
+
+def test_default_tracking_time_is_at_least_one_sample():
+    # a short dead time gives sqrt(Ti Td) < Ts; the default must not then refuse to build the controller
+    pid = dt.pid_from_fsp(dt.fopdt(1.0, 0.3125, 0.05), 0.5)
+    assert np.sqrt(pid.Ti * pid.Td) < TS
+    assert pid.controller(TS, antiwindup="BC").law.Tt == TS

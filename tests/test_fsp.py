@@ -142,7 +142,7 @@ def test_case_study_3_1_2_fsp_delay_margin_and_ms():
     (dt.fopdt(1, 1, 1), 0.5), (dt.fopdt(1, 1, 5), 1.0), (dt.ipdt(1, 1), 1.0), (dt.ipdt(1, 1), 0.5),
     (dt.ufopdt(1, 1, 1), 1.2), (dt.ufopdt(1, 1, 1), 2.0), (dt.ufopdt(1, 2, 0.5), 1.0),
 ])
-def test_unstable_poles_of_the_equivalent_controller_against_pade(plant, T0):
+def test_unstable_pole_count_of_the_equivalent_controller_against_pade(plant, T0):
     """Fast designs have an unstable C_eq (the loop is still stable); count it with a 12th-order Padé."""
     d = dt.fsp_tuning(plant, T0)
     n, a, b = d._polys()
@@ -152,7 +152,7 @@ def test_unstable_poles_of_the_equivalent_controller_against_pade(plant, T0):
     r = r[np.abs(r) * plant.delay < 8]   # where the approximant is accurate
     if d.model.kind == "unstable":
         r = r[np.abs(r - 1 / d.model.T) > 1e-3]   # the root shared with the numerator
-    assert d.unstable_poles() == int(np.sum(r.real > 1e-9))
+    assert d.unstable_pole_count() == int(np.sum(r.real > 1e-9))
     assert dt.margins(d, plant).stable is True
 
 

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from deadtime.parse import parse_plant
+from deadtime import parse_plant
 from deadtime.plants import DelayedTF
 
 W = np.array([0.013, 0.37, 1.3, 4.1, 23.0])

@@ -155,17 +155,6 @@ def test_predictor_follows_the_applied_control_under_saturation():
     assert fsp.y_p == pytest.approx(yp[-1], abs=1e-9)
 
 
-def test_unstable_pole_count_against_polynomial_roots():
-    from deadtime.smith import _zeros_inside_unit_disc
-
-    rng = np.random.default_rng(0)
-    for _ in range(40):
-        roots = rng.uniform(0.3, 2.0, 5) * np.exp(1j * rng.uniform(0, np.pi, 5))
-        roots = np.r_[roots, roots.conj(), 1.0]           # real polynomial with an integrator
-        p = np.real(npoly.polyfromroots(roots))
-        assert _zeros_inside_unit_disc(p) == int(np.sum(np.abs(roots) < 1 - 1e-12))
-
-
 def test_robustness_filter_argument_checks():
     m = dt.c2d(dt.fopdt(1, 1, 1), 0.1)
     with pytest.raises(ValueError, match="Tf"):

@@ -29,19 +29,19 @@ Indices
     :func:`robustness_index` (RI), :func:`uncertainty_bound`, :func:`plot_robustness`
 """
 
-from .plants import DelayedTF, fopdt, ipdt, ufopdt
-from .parse import parse_plant
-from .discretize import DiscreteModel, c2d, zoh_state_space
-from .controller import Controller, DiscreteController, LinearController
+from .limits import Limits, control_interval, output_bounds
+from .plants import DelayedTF, fopdt, ipdt, parse_plant, ufopdt
+from .discretize import DiscreteModel, as_discrete_model, c2d, zoh_state_space
+from .controller import Analysable, Controller, DiscreteController, LinearController
 from .fsp import FirstOrderModel, FSPDesign, first_order_model, fsp_tuning
 from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
 from .pid import PIDController, SeriesPID, pid_from_fsp
 from .gpc import DTCGPC, GPC, QPInfeasible, diophantine
-from .mapping import ConstraintMapping, control_interval, output_bounds
+from .mapping import ConstraintMapping
 from .csg import CSG, csg_constants
 from .pid_gpc import GPCPID, GPCPIDController, pid_from_gpc
 from .signals import Signal, step
-from .simulate import Limits, SimResult, shade_active, simulate
+from .simulate import SimResult, plot_run, plot_runs, shade_active, simulate, time_axes
 from .indices import (
     Margins,
     loop_response,
@@ -56,15 +56,15 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DelayedTF", "fopdt", "ipdt", "ufopdt", "parse_plant",
-    "DiscreteModel", "c2d", "zoh_state_space",
-    "Controller", "DiscreteController", "LinearController",
+    "DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model",
+    "Controller", "Analysable", "DiscreteController", "LinearController",
     "FirstOrderModel", "FSPDesign", "first_order_model", "fsp_tuning",
     "FilteredSmithPredictor", "SmithPredictor", "robustness_filter",
     "PIDController", "SeriesPID", "pid_from_fsp",
     "GPC", "DTCGPC", "QPInfeasible", "diophantine",
     "ConstraintMapping", "output_bounds", "control_interval",
     "CSG", "csg_constants", "GPCPID", "GPCPIDController", "pid_from_gpc",
-    "Signal", "step", "Limits", "SimResult", "simulate", "shade_active",
+    "Signal", "step", "Limits", "SimResult", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",
 ]

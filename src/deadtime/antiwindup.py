@@ -44,9 +44,11 @@ magnitude limits, rate limits and the interval of constraint mapping
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
+
+from .limits import ControlLimiter
+from .polynomials import normalized
+from .validation import check_real
 
 __all__ = ["SCHEMES", "AntiWindupLaw", "BackCalculationPID", "ReferenceFilter", "ControlPath", "check_scheme"]
 
@@ -68,24 +70,6 @@ def check_scheme(scheme, allow_bc=True):
             "'ER' or 'RG'"
         )
     return scheme
-
-
-def _normalized(num, den):
-    """Coefficients in powers of z^-1 as float lists, ``den[0]`` scaled to 1, trailing zeros dropped."""
-    b = [float(v) for v in np.atleast_1d(np.asarray(num, dtype=float))]
-    a = [float(v) for v in np.atleast_1d(np.asarray(den, dtype=float))]
-    if not a or a[0] == 0.0:
-        raise ValueError("den[0] (the leading denominator coefficient) must be non-zero")
-    if not all(np.isfinite(b)) or not all(np.isfinite(a)):
-        raise ValueError("filter coefficients must be finite")
-    a0 = a[0]
-    b = [v / a0 for v in b]
-    a = [v / a0 for v in a]
-    while len(b) > 1 and b[-1] == 0.0:
-        b.pop()
-    while len(a) > 1 and a[-1] == 0.0:
-        a.pop()
-    return b, a
 
 
 class AntiWindupLaw:
@@ -117,7 +101,7 @@ class AntiWindupLaw:
                  "_ib", "_ia", "_velocity")
 
     def __init__(self, num, den, scheme=None, *, ia_as_printed=False):
-        self.b, self.a = _normalized(num, den)
+        self.b, self.a = normalized(num, den)
         scheme = check_scheme(scheme, allow_bc=False)
         # IA: the law of the increments. With an integrator in A_c it is B_c/A' acting on e (velocity
         # form); otherwise B_c/A_c acting on the increments of e (eq. 2.49).
@@ -230,7 +214,7 @@ class ReferenceFilter:
     __slots__ = ("b", "a", "_r", "_rf")
 
     def __init__(self, num, den):
-        self.b, self.a = _normalized(num, den)
+        self.b, self.a = normalized(num, den)
         self.reset()
 
     @property
@@ -291,8 +275,7 @@ class BackCalculationPID:
 
     def __init__(self, Kp, Ki, Kd, Tf, Ts, Tt, method="tustin"):
         for name, v in (("Kp", Kp), ("Ki", Ki), ("Kd", Kd), ("Tf", Tf), ("Ts", Ts)):
-            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
-                raise ValueError(f"{name} must be a finite number, got {v!r}")
+            check_real(name, v)
         if Ki == 0:
             raise ValueError("back-calculation needs integral action: Ki must be non-zero")
         if Ts <= 0:
@@ -306,9 +289,7 @@ class BackCalculationPID:
             raise ValueError(f"method must be 'tustin' or 'backward', got {method!r}")
         self.Kp, self.Ki, self.Kd, self.Tf, self.Ts = float(Kp), float(Ki), float(Kd), float(Tf), float(Ts)
         self.method = method
-        if isinstance(Tt, bool) or not isinstance(Tt, numbers.Real) or not np.isfinite(Tt) or Tt < Ts:
-            raise ValueError(f"Tt (tracking time, seconds) must be a finite number >= Ts = {Ts:g}, got {Tt!r}")
-        self.Tt = float(Tt)
+        self.Tt = check_real("Tt (tracking time, seconds)", Tt, low=float(Ts), low_text=f"Ts = {Ts:g}")
         if method == "backward" and self.Tf == 0.0 and self.Kd != 0.0:
             raise ValueError("method='backward' with Kd != 0 needs Tf > 0")
         if method == "tustin" and self.Tf == 0.0 and self.Kd != 0.0:
@@ -373,7 +354,7 @@ class ControlPath:
     :class:`deadtime.FilteredSmithPredictor` (``y_fb`` = the prediction
     ``y_p``). ``F`` is (num, den) in powers of ``z^-1`` or None; ``law`` an
     :class:`AntiWindupLaw` or :class:`BackCalculationPID`; ``limits`` and
-    ``mapping`` those of :class:`deadtime.mapping.ControlLimiter`.
+    ``mapping`` those of :class:`deadtime.limits.ControlLimiter`.
 
     After :meth:`compute`: ``u_unconstrained`` (the law's control) and
     ``active_limit`` (the limit the returned control sits on, or ""); after
@@ -382,8 +363,6 @@ class ControlPath:
     """
 
     def __init__(self, law, F=None, limits=None, mapping=None):
-        from .mapping import ControlLimiter
-
         self.law = law
         self.scheme = law.scheme
         self.ref = None if F is None else ReferenceFilter(*F)

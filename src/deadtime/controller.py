@@ -15,9 +15,14 @@ puts the controller back to its initial state (at rest, all memories zero);
 ``simulate`` calls it before every run, so one controller object can be
 simulated many times.
 
-Controllers that also have a linear feedback part expose ``freqresp(w)`` (the
-response of the feedback path ``C(e^{jwTs})`` at ``w`` in rad/s) and ``dt``
-(= ``Ts``, python-control's name), so :func:`deadtime.margins` accepts them.
+Controllers that also have a linear feedback part follow the analysis
+protocol (:class:`Analysable`): ``freqresp(w)`` (the response of the feedback
+path ``C(e^{jwTs})`` at ``w`` in rad/s) and ``dt`` (= ``Ts``, python-control's
+name), so :func:`deadtime.margins` accepts them, and, optionally,
+``feedback_polynomials()`` (:class:`HasFeedbackPolynomials`: exact stability
+of the sampled loop), ``unstable_pole_count()`` (:class:`HasUnstablePoles`:
+the Nyquist count) and ``characteristic_frequencies()``
+(:class:`HasCharacteristicFrequencies`: the frequency grid).
 
 :class:`LinearController` is the simplest member of the family: a fixed
 two-degree-of-freedom discrete transfer function with no anti-windup.
@@ -25,14 +30,17 @@ two-degree-of-freedom discrete transfer function with no anti-windup.
 
 from __future__ import annotations
 
-import numbers
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .antiwindup import _normalized
+from .antiwindup import AntiWindupLaw, ControlPath
+from .polynomials import count_zeros_in_unit_disc, evaluate_z, normalized, z_fraction
+from .validation import check_sampling_period, is_real
 
-__all__ = ["Controller", "DiscreteController", "LinearController", "DiscreteFilter", "PathOutputs"]
+__all__ = ["Controller", "Analysable", "HasFeedbackPolynomials", "HasUnstablePoles",
+           "HasCharacteristicFrequencies", "DiscreteController", "LinearController", "DiscreteFilter",
+           "PathOutputs"]
 
 
 @runtime_checkable
@@ -51,6 +59,66 @@ class Controller(Protocol):
         """The control the actuator really applied at this sample."""
 
 
+@runtime_checkable
+class Analysable(Protocol):
+    """What :func:`deadtime.margins` and the other loop analyses need from a controller or a design.
+
+    A python-control ``TransferFunction``, a number and a
+    :class:`deadtime.DelayedTF` are accepted as they are; any other object
+    needs these two members:
+
+    ``dt``
+        0 for a continuous design (``freqresp`` at ``s = jw``; the loop is
+        ``C(jw) P(jw)`` with the exact dead time), or the sampling period of a
+        discrete controller (``freqresp`` at ``z = e^{jwTs}``; the loop is the
+        sampled one, with the exact ZOH model of the plant).
+    ``freqresp(w)``
+        The feedback path at the angular frequencies ``w`` (rad/s).
+
+    Three optional capabilities, each its own protocol, make the analysis
+    exact or better sampled: :class:`HasFeedbackPolynomials`,
+    :class:`HasUnstablePoles`, :class:`HasCharacteristicFrequencies`.
+    """
+
+    dt: float
+
+    def freqresp(self, w) -> np.ndarray:
+        """Frequency response of the feedback path at ``w`` (rad/s)."""
+
+
+@runtime_checkable
+class HasFeedbackPolynomials(Protocol):
+    """A discrete controller whose feedback path is ``num/den`` in powers of ``z^-1``.
+
+    :func:`deadtime.margins` then decides the stability of the sampled loop
+    exactly, from the characteristic polynomial ``den A + num z^-(d+1) B``.
+    """
+
+    def feedback_polynomials(self) -> tuple:
+        """``(num, den)`` of the feedback path in ascending powers of ``z^-1``."""
+
+
+@runtime_checkable
+class HasUnstablePoles(Protocol):
+    """A controller or design that knows how many poles its feedback path has in the unstable region.
+
+    (Right half-plane for ``dt = 0``, outside the unit circle otherwise.) The
+    Nyquist count of :func:`deadtime.margins` needs that number; without it
+    the path is taken to be stable.
+    """
+
+    def unstable_pole_count(self) -> int:
+        """Number of unstable poles of the feedback path."""
+
+
+@runtime_checkable
+class HasCharacteristicFrequencies(Protocol):
+    """A design that names the corner frequencies of its blocks, so the default frequency grid covers them."""
+
+    def characteristic_frequencies(self) -> list:
+        """Corner frequencies (rad/s)."""
+
+
 class DiscreteController:
     """Convenience base class: stores ``Ts``, has a no-op ``update`` and ``reset``.
 
@@ -58,9 +126,7 @@ class DiscreteController:
     """
 
     def __init__(self, Ts):
-        if isinstance(Ts, bool) or not isinstance(Ts, numbers.Real) or not np.isfinite(Ts) or Ts <= 0:
-            raise ValueError(f"Ts (sampling period) must be a finite number > 0, got {Ts!r}")
-        self.Ts = float(Ts)
+        self.Ts = check_sampling_period(Ts)
 
     @property
     def dt(self):
@@ -88,7 +154,7 @@ class DiscreteFilter:
     __slots__ = ("b", "a", "z", "n")
 
     def __init__(self, num, den):
-        b, a = _normalized(num, den)
+        b, a = normalized(num, den)
         n = max(len(b), len(a))
         self.b = b + [0.0] * (n - len(b))
         self.a = a + [0.0] * (n - len(a))
@@ -116,48 +182,15 @@ class DiscreteFilter:
         return self.z[0] if self.z else 0.0
 
     def freqresp(self, w, Ts):
-        zi = np.exp(-1j * np.asarray(w, dtype=float) * Ts)
-        return np.polyval(self.b[::-1], zi) / np.polyval(self.a[::-1], zi)
-
-
-def _tf_z(tf, name):
-    """Numerator and denominator of a discrete python-control TF in powers of z^-1."""
-    num = np.trim_zeros(np.asarray(tf.num[0][0], dtype=float), "f")
-    den = np.trim_zeros(np.asarray(tf.den[0][0], dtype=float), "f")
-    if num.size == 0:
-        num = np.zeros(1)
-    if num.size > den.size:
-        raise ValueError(f"{name} is not causal (numerator degree in z above the denominator's)")
-    # num(z)/den(z) = z^-(nd-nn) num(z^-1 ...) / den(z^-1 ...)
-    lag = den.size - num.size
-    return np.concatenate([np.zeros(lag), num]), den
+        """``N/D`` at ``z = e^{jwTs}``, ``w`` in rad/s."""
+        return evaluate_z(self.b, self.a, w, Ts)
 
 
 def _as_filter(obj, Ts, name):
-    """A DiscreteFilter from a discrete control TF, a (num, den) pair in z^-1, or a number."""
+    """A DiscreteFilter from a discrete control TF, a (num, den) pair in z^-1, or a number (None: None)."""
     if obj is None:
         return None
-    if isinstance(obj, numbers.Real) and not isinstance(obj, bool):
-        return DiscreteFilter([float(obj)], [1.0])
-    try:
-        import control
-
-        if isinstance(obj, control.TransferFunction):
-            if obj.ninputs != 1 or obj.noutputs != 1:
-                raise ValueError(f"{name} must be SISO")
-            if obj.dt in (0, None) or obj.dt is True:
-                raise ValueError(
-                    f"{name} is a continuous (or unspecified-dt) transfer function; discretize it "
-                    f"first, e.g. LinearController.from_continuous(C, Ts)"
-                )
-            if abs(obj.dt - Ts) > 1e-12 * Ts:
-                raise ValueError(f"{name} has dt={obj.dt} but the controller runs with Ts={Ts}")
-            return DiscreteFilter(*_tf_z(obj, name))
-    except ImportError:  # pragma: no cover
-        pass
-    if isinstance(obj, (tuple, list)) and len(obj) == 2:
-        return DiscreteFilter(obj[0], obj[1])
-    raise TypeError(f"{name} must be a discrete control.TransferFunction, a (num, den) pair in z^-1, or a number")
+    return DiscreteFilter(*z_fraction(obj, Ts, name, continuous="error"))
 
 
 class PathOutputs:
@@ -198,6 +231,10 @@ class LinearController(PathOutputs, DiscreteController):
     mapping : ConstraintMapping, optional
         Constraint mapping (section 3.2.1): the output limits become an
         interval for ``u(k)`` at every sample (Algorithm 4).
+    law : AntiWindupLaw or BackCalculationPID, optional
+        A law built elsewhere to run instead of ``AntiWindupLaw(C, antiwindup)``
+        (the back-calculation PIDs do this); its ``scheme`` is reported as
+        ``antiwindup``. ``C`` stays the feedback path for the analyses.
 
     After each ``compute``: ``u_unconstrained`` is the law's control before
     any limit, ``active_limit`` names the limit the returned control sits
@@ -205,7 +242,7 @@ class LinearController(PathOutputs, DiscreteController):
     :class:`deadtime.antiwindup.ControlPath` that runs filter, law and limits.
     """
 
-    def __init__(self, C, Ts=None, F=None, *, antiwindup=None, limits=None, mapping=None):
+    def __init__(self, C, Ts=None, F=None, *, antiwindup=None, limits=None, mapping=None, law=None):
         if Ts is None:
             Ts = getattr(C, "dt", None)
             if Ts in (None, 0, True, False):
@@ -213,16 +250,10 @@ class LinearController(PathOutputs, DiscreteController):
         super().__init__(Ts)
         self._C = _as_filter(C, self.Ts, "C")
         self._F = _as_filter(F, self.Ts, "F")
-        self._setup_constraints(antiwindup, limits, mapping, self._law_for(antiwindup))
-
-    def _law_for(self, antiwindup):
-        from .antiwindup import AntiWindupLaw
-
-        return AntiWindupLaw(self._C.b, self._C.a, antiwindup)
-
-    def _setup_constraints(self, antiwindup, limits, mapping, law):
-        from .antiwindup import ControlPath
-
+        if law is None:
+            law = AntiWindupLaw(self._C.b, self._C.a, antiwindup)
+        elif antiwindup is not None:
+            raise ValueError("give either antiwindup= or law=, not both (a law carries its own scheme)")
         F = None if self._F is None else (self._F.b, self._F.a)
         self.path = ControlPath(law, F, limits, mapping)
         self.antiwindup = law.scheme
@@ -239,7 +270,7 @@ class LinearController(PathOutputs, DiscreteController):
         import control
 
         def disc(obj, name):
-            if obj is None or isinstance(obj, numbers.Real):
+            if obj is None or is_real(obj):
                 return obj
             if not isinstance(obj, control.TransferFunction) or obj.dt not in (0, None):
                 raise TypeError(f"{name} must be a continuous control.TransferFunction")
@@ -264,11 +295,12 @@ class LinearController(PathOutputs, DiscreteController):
         """The feedback part ``C = num/den`` as coefficient arrays in powers of z^-1 (for exact stability tests)."""
         return np.array(self._C.b), np.array(self._C.a)
 
-    def unstable_poles(self):
-        """Number of poles of the feedback part outside the unit circle (for the Nyquist count)."""
-        a = np.asarray(self._C.a)
-        a = np.trim_zeros(a, "b")
-        return int(np.sum(np.abs(np.roots(a)) > 1 + 1e-9)) if a.size > 1 else 0
+    def unstable_pole_count(self):
+        """Number of poles of the feedback part outside the unit circle (for the Nyquist count).
+
+        Integrators (poles at ``z = 1``) and poles at ``z = -1`` do not count.
+        """
+        return count_zeros_in_unit_disc(self._C.a)
 
     def __repr__(self):
         aw = "" if self.antiwindup is None else f", antiwindup={self.antiwindup!r}"

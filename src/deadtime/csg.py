@@ -41,6 +41,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .validation import check_pair
+
 __all__ = ["CSG", "csg_constants"]
 
 _INF = float("inf")
@@ -52,9 +54,7 @@ def _clip(x, lo, hi):
 
 
 def _limits(value, name, must_contain_zero):
-    from .simulate import _pair
-
-    pair = _pair(value, name)
+    pair = check_pair(name, value)
     if pair is None:
         return -_INF, _INF
     lo, hi = pair

@@ -26,7 +26,6 @@ small ``Ts``); :func:`simulate` therefore propagates the plant in state space
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,18 +33,14 @@ from scipy.linalg import expm
 from scipy.signal import tf2ss
 
 from .plants import as_delayed_tf
+from .polynomials import evaluate_z, tf_to_z, z_to_tf
+from .validation import check_integer, check_sampling_period
 
-__all__ = ["DiscreteModel", "c2d", "zoh_state_space"]
+__all__ = ["DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model"]
 
 # A delay within this many sampling periods of a multiple of Ts counts as a multiple,
 # so that 1.0 / 0.1 = 9.999999999999998 gives d = 10 rather than d = 9 plus a tiny fraction.
 _DELAY_SNAP = 1e-9
-
-
-def _check_ts(Ts):
-    if isinstance(Ts, bool) or not isinstance(Ts, numbers.Real) or not np.isfinite(Ts) or Ts <= 0:
-        raise ValueError(f"Ts (sampling period) must be a finite number > 0, got {Ts!r}")
-    return float(Ts)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,12 +74,11 @@ class DiscreteModel:
         if a[0] == 0:
             raise ValueError("a[0] must be non-zero (it is normalised to 1)")
         b, a = b / a[0], a / a[0]
-        if isinstance(self.d, bool) or not isinstance(self.d, numbers.Integral) or self.d < 0:
-            raise ValueError(f"d must be an integer >= 0 (samples), got {self.d!r}")
+        d = check_integer("d", self.d, low=0)
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "a", a)
-        object.__setattr__(self, "d", int(self.d))
-        object.__setattr__(self, "Ts", _check_ts(self.Ts))
+        object.__setattr__(self, "d", d)
+        object.__setattr__(self, "Ts", check_sampling_period(self.Ts))
 
     # ---------------------------------------------------------------- views
     @property
@@ -106,8 +100,7 @@ class DiscreteModel:
 
     def freqresp(self, w):
         """Frequency response at ``z = e^(j w Ts)``, ``w`` in rad/s."""
-        zi = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
-        return np.polyval(self.num[::-1], zi) / np.polyval(self.a[::-1], zi)
+        return evaluate_z(self.num, self.a, w, self.Ts)
 
     def step_response(self, n):
         """The first ``n`` samples of the unit step response, y(0) ... y(n-1)."""
@@ -117,15 +110,7 @@ class DiscreteModel:
 
     def to_tf(self):
         """Discrete python-control ``TransferFunction`` in ``z`` (``dt = Ts``)."""
-        import control
-
-        num = self.num
-        # z^-(d+1) B(z^-1)/A(z^-1) -> multiply numerator and denominator by z^n
-        n = max(num.size, self.a.size)
-        num_z = np.concatenate([num, np.zeros(n - num.size)])
-        den_z = np.concatenate([self.a, np.zeros(n - self.a.size)])
-        num_z = np.trim_zeros(num_z, "f")
-        return control.tf(num_z, den_z, self.Ts)
+        return z_to_tf(self.num, self.a, self.Ts)
 
     @classmethod
     def from_tf(cls, tf):
@@ -142,18 +127,17 @@ class DiscreteModel:
             raise ValueError("only SISO transfer functions are supported")
         if tf.dt in (0, None, True) or tf.dt is False:
             raise ValueError(f"expected a discrete transfer function with a sampling period, got dt={tf.dt}")
-        num = np.trim_zeros(np.asarray(tf.num[0][0], dtype=float), "f")
-        den = np.trim_zeros(np.asarray(tf.den[0][0], dtype=float), "f")
-        rel = den.size - num.size
-        if num.size == 0:
+        if not np.any(tf.num[0][0]):
             raise ValueError("the transfer function is zero")
+        try:
+            num, den = tf_to_z(tf)                 # num starts with rel = deg den - deg num zeros
+        except ValueError:                         # not causal
+            num = den = None
+        rel = 0 if num is None else int(np.flatnonzero(num)[0])
         if rel < 1:
             raise ValueError("the transfer function must be strictly proper in z (at least one sample of delay)")
-        # In z^-1: num(z)/den(z) = z^-rel * num_rev / den_rev with num, den read as z^-1 polynomials.
         # (trailing zeros are zero coefficients of high powers of z^-1)
-        a = np.trim_zeros(den, "b")
-        b = np.trim_zeros(num, "b")
-        return cls(b=b, a=a, d=rel - 1, Ts=tf.dt)
+        return cls(b=np.trim_zeros(num[rel:], "b"), a=np.trim_zeros(den, "b"), d=rel - 1, Ts=tf.dt)
 
     def __repr__(self):
         fmt = lambda x: "[" + ", ".join(f"{v:.6g}" for v in x) + "]"  # noqa: E731
@@ -172,7 +156,7 @@ def zoh_state_space(plant, Ts):
     where ``L = m*Ts + theta``. ``y(k)`` is the plant output at ``t = k*Ts``.
     """
     P = as_delayed_tf(plant)
-    Ts = _check_ts(Ts)
+    Ts = check_sampling_period(Ts)
     ratio = P.delay / Ts
     m = int(np.floor(ratio + _DELAY_SNAP))
     theta = P.delay - m * Ts
@@ -265,3 +249,35 @@ def c2d(plant, Ts):
             )
         b, d = N[0:n + 1], m - 1
     return DiscreteModel(b=b, a=a, d=d, Ts=float(Ts))
+
+
+def as_discrete_model(model, Ts=None):
+    """A :class:`DiscreteModel` from a discrete model or a continuous plant (sampled with the exact ZOH).
+
+    Every model-based controller (Smith predictors, GPC, constraint mapping)
+    takes its model through this function.
+
+    Parameters
+    ----------
+    model : DiscreteModel, DelayedTF, control.TransferFunction or str
+        The model; a continuous one is discretized with :func:`c2d`.
+    Ts : float, optional
+        Sampling period: required for a continuous model; for a discrete
+        one it must agree with the model's.
+
+    Returns
+    -------
+    DiscreteModel
+
+    Examples
+    --------
+    >>> as_discrete_model("exp(-s)/s", 0.1).d
+    10
+    """
+    if isinstance(model, DiscreteModel):
+        if Ts is not None and abs(float(Ts) - model.Ts) > 1e-12 * model.Ts:
+            raise ValueError(f"Ts={Ts} differs from the model's Ts={model.Ts}")
+        return model
+    if Ts is None:
+        raise ValueError("Ts is required when the model is continuous (it is discretized with a ZOH)")
+    return c2d(model, Ts)

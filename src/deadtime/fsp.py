@@ -25,14 +25,16 @@ and whose :meth:`FSPDesign.controller` builds the discrete FSP of Fig. 3 for
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
+from .mapping import ConstraintMapping
 from .plants import DelayedTF, as_delayed_tf
+from .smith import FilteredSmithPredictor
+from .validation import check_positive, check_real
 
-__all__ = ["FirstOrderModel", "first_order_model", "fsp_tuning", "FSPDesign"]
+__all__ = ["FirstOrderModel", "first_order_model", "fsp_tuning", "FSPDesign", "lead_lag"]
 
 _KINDS = ("stable", "integrating", "unstable")
 
@@ -95,10 +97,36 @@ def first_order_model(plant, *, name="plant"):
     return FirstOrderModel("unstable", b * T, T, L)
 
 
-def _check_positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
+def lead_lag(s, t_zero, t_pole):
+    """``(1 + s t_zero)/(1 + s t_pole)`` at complex ``s``, or 1 when ``t_zero`` is None.
+
+    The reference filter of eq. 2.11, ``F(s) = (1 + s T_r)/(1 + s tau_i)``,
+    shared by the FSP of the unstable case and the series PID.
+
+    Parameters
+    ----------
+    s : complex or array_like
+        Where to evaluate.
+    t_zero : float or None
+        Time constant of the zero (``T_r``); None means no filter.
+    t_pole : float
+        Time constant of the pole (``tau_i`` or ``T_i``).
+
+    Returns
+    -------
+    complex ndarray of the shape of ``s``
+
+    Examples
+    --------
+    >>> complex(lead_lag(1j, 1.0, 1.0))
+    (1+0j)
+    >>> lead_lag(np.array([0.0, 2j]), None, 3.0).tolist()
+    [(1+0j), (1+0j)]
+    """
+    s = np.asarray(s, dtype=complex)
+    if t_zero is None:
+        return np.ones(s.shape, dtype=complex)
+    return (1 + s * t_zero) / (1 + s * t_pole)
 
 
 def _primary(m, T0):
@@ -235,11 +263,8 @@ class FSPDesign:
         return (1 + self.beta * s) / (1 + self.Tf * s)
 
     def reference_filter(self, s):
-        """``F(s)`` at complex ``s`` (1 unless the model is unstable)."""
-        s = np.asarray(s, dtype=complex)
-        if self.Tr is None:
-            return np.ones(s.shape, dtype=complex)
-        return (1 + self.Tr * s) / (1 + self.tau_i * s)
+        """``F(s) = (1 + s Tr)/(1 + s tau_i)`` (eq. 2.11) at complex ``s``; 1 unless the model is unstable."""
+        return lead_lag(s, self.Tr, self.tau_i)
 
     def equivalent(self, s):
         """``C_eq(s)`` of eq. (2.12) at complex ``s``, exact dead time."""
@@ -281,7 +306,7 @@ class FSPDesign:
         times = [self.T0, self.Tf, abs(self.beta), self.tau_i, self.model.T, self.Tr or np.nan]
         return [1.0 / t for t in times if np.isfinite(t) and t > 0]
 
-    def unstable_poles(self):
+    def unstable_pole_count(self):
         """Number of poles of ``C_eq`` in the open right half-plane.
 
         :func:`deadtime.margins` needs it for its Nyquist count. ``C_eq`` is
@@ -308,11 +333,13 @@ class FSPDesign:
     def controller(self, Ts, antiwindup=None, *, limits=None, mapping=None):
         """The discrete FSP of Fig. 3 for :func:`deadtime.simulate` (see :meth:`FilteredSmithPredictor.from_design`).
 
-        ``antiwindup`` ("IA", "ER", "RG" or None), ``limits`` and ``mapping``
-        are those of :class:`deadtime.FilteredSmithPredictor`.
+        ``antiwindup`` ("IA", "ER", "RG" or None) and ``limits`` are those of
+        :class:`deadtime.FilteredSmithPredictor`; ``mapping`` is a
+        :class:`deadtime.ConstraintMapping` or an integer ``N``, which builds
+        one on the design's model sampled with ``Ts`` (horizon ``N``).
         """
-        from .smith import FilteredSmithPredictor
-
+        if mapping is not None and not hasattr(mapping, "bounds"):
+            mapping = ConstraintMapping(self.model.plant(), mapping, Ts=Ts)
         return FilteredSmithPredictor.from_design(self, Ts, antiwindup=antiwindup, limits=limits, mapping=mapping)
 
     def __repr__(self):
@@ -356,7 +383,7 @@ def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
     >>> round(d.K, 3), round(d.tau_i, 3), round(d.beta, 3)      # sec. 3.1.2: 0.31, 0.62
     (0.31, 0.62, 1.758)
     """
-    T0 = _check_positive("T0", T0)
+    T0 = check_positive("T0", T0)
     m = first_order_model(plant)
     K, tau_i = _primary(m, T0)
     if isinstance(beta, str):
@@ -370,9 +397,7 @@ def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
             raise ValueError(f"beta must be 'exact', 'pade' or a number, got {beta!r}")
         rule = beta
     else:
-        if isinstance(beta, bool) or not isinstance(beta, numbers.Real) or not np.isfinite(beta):
-            raise ValueError(f"beta must be 'exact', 'pade' or a finite number, got {beta!r}")
-        b = float(beta)
+        b = check_real("beta (or 'exact', 'pade')", beta)
         rule = "manual"
     if m.kind == "unstable" and rule != "exact":
         raise ValueError(
@@ -381,7 +406,7 @@ def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
         )
     Tf = tau_i if m.kind == "unstable" else T0
     if m.kind == "unstable":
-        Tr_v = T0 if Tr is None else _check_positive("Tr", Tr)
+        Tr_v = T0 if Tr is None else check_positive("Tr", Tr)
     else:
         if Tr is not None:
             raise ValueError("Tr (the reference filter of eq. 2.11) is only used for unstable models")

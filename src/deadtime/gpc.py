@@ -30,16 +30,17 @@ default; quadprog and cvxpy for comparison).
 
 from __future__ import annotations
 
-import numbers
 import warnings
 
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
-from .controller import DiscreteController
-from .discretize import DiscreteModel
-from .simulate import Limits, limit_code
-from .smith import FilteredSmithPredictor, _as_model, _zeros_inside_unit_disc
+from .controller import DiscreteController, LinearController
+from .discretize import DiscreteModel, as_discrete_model
+from .limits import Limits, limit_code
+from .polynomials import count_zeros_in_unit_disc, evaluate_z
+from .smith import FilteredSmithPredictor
+from .validation import check_integer, check_positive
 
 __all__ = ["GPC", "DTCGPC", "diophantine", "QPInfeasible"]
 
@@ -51,16 +52,6 @@ class QPInfeasible(RuntimeWarning):
 
 
 # -------------------------------------------------------------- polynomials
-def _check_int(name, value, lo, hi=None):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer, got {value!r}")
-    value = int(value)
-    if value < lo or (hi is not None and value > hi):
-        rng = f">= {lo}" if hi is None else f"in {lo} .. {hi}"
-        raise ValueError(f"{name} must be {rng}, got {value}")
-    return value
-
-
 def _weights(name, value, n, allow_zero):
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
@@ -84,7 +75,7 @@ def diophantine(a, j):
     >>> E.round(6).tolist(), F.round(6).tolist()
     ([1.0, 1.9], [2.71, -1.71])
     """
-    j = _check_int("j", j, 1)
+    j = check_integer("j", j, low=1)
     a = np.asarray(a, dtype=float)
     at = npoly.polymul(a, [1.0, -1.0])
     E = np.zeros(j)
@@ -149,23 +140,16 @@ class GPC(DiscreteController):
     """
 
     def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, limits=None, soft_y=None, solver="daqp", Ts=None):
-        model = _as_model(model, Ts)
+        model = as_discrete_model(model, Ts)
         super().__init__(model.Ts)
         self.model = model
-        self.N = _check_int("N", N, 1)
-        self.Nu = _check_int("Nu", Nu, 1, self.N)
+        self.N = check_integer("N", N, low=1)
+        self.Nu = check_integer("Nu", Nu, low=1, high=self.N)
         self.lam = _weights("lam", lam, self.Nu, allow_zero=True)
         self.delta = _weights("delta", delta, self.N, allow_zero=False)
-        if limits is None:
-            limits = Limits()
-        if not isinstance(limits, Limits):
-            raise TypeError(f"limits must be a deadtime.Limits, got {type(limits).__name__}")
-        self.limits = limits
+        self.limits = Limits.coerce(limits)
         if soft_y is not None:
-            if isinstance(soft_y, bool) or not isinstance(soft_y, numbers.Real) or not np.isfinite(soft_y) \
-                    or soft_y <= 0:
-                raise ValueError(f"soft_y (weight of the output-limit slack) must be a finite number > 0, got {soft_y!r}")
-            soft_y = float(soft_y)
+            soft_y = check_positive("soft_y (weight of the output-limit slack)", soft_y)
         self.soft_y = soft_y
         if solver not in _SOLVERS:
             raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
@@ -381,8 +365,24 @@ class GPC(DiscreteController):
         self.u_unconstrained = 0.0
         self.active_limit = ""
 
-    def _history_for_prediction(self, y):
-        """Push y(k) and return (y_1, u_1) for the free response."""
+    def push_output(self, y):
+        """Push the measured ``y(k)`` into the output history; return ``(y_1, u_1)`` for :meth:`free_response`.
+
+        ``y_1 = [y(k), ..., y(k-na)]`` and ``u_1 = [du(k-1), ..., du(k-d-nb)]``
+        (the applied increments, recorded by :meth:`update`). :meth:`compute`
+        calls it once per sample; so does :class:`deadtime.ConstraintMapping`,
+        which uses a GPC only for its predictions.
+
+        Parameters
+        ----------
+        y : float
+            The measured output ``y(k)``.
+
+        Returns
+        -------
+        (ndarray, ndarray)
+            Views of the controller's own histories (do not modify them).
+        """
         yh = self._yh
         yh[1:] = yh[:-1]
         yh[0] = y
@@ -393,7 +393,7 @@ class GPC(DiscreteController):
         return lim.u is not None or lim.du is not None or lim.y is not None
 
     def compute(self, r, y):
-        y1, u1 = self._history_for_prediction(float(y))
+        y1, u1 = self.push_output(float(y))
         f = self.S @ y1 + self.F @ u1 if u1.size else self.S @ y1
         du_uc = float(self.K[0] @ (r - f))
         self.u_unconstrained = self.u_prev + du_uc
@@ -464,25 +464,22 @@ class GPC(DiscreteController):
 
     def equivalent(self):
         """The unconstrained GPC as a :class:`deadtime.LinearController` (2DOF, eqs. 5.40-5.41)."""
-        from .controller import LinearController
-
         C, F = self.two_dof()
         return LinearController(C, Ts=self.Ts, F=F)
 
     def freqresp(self, w):
         """Feedback part ``C(e^{jwTs})`` of the unconstrained law, so :func:`deadtime.margins` works."""
         (num, den), _ = self.two_dof()
-        x = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
-        return npoly.polyval(x, num) / npoly.polyval(x, den)
+        return evaluate_z(num, den, w, self.Ts)
 
     def feedback_polynomials(self):
         """The feedback part of the unconstrained law as (num, den) in powers of z^-1."""
         return self.two_dof()[0]
 
-    def unstable_poles(self):
-        """Poles of the feedback part outside the unit circle."""
+    def unstable_pole_count(self):
+        """Number of poles of the feedback part outside the unit circle (integrators do not count)."""
         (_, den), _ = self.two_dof()
-        return _zeros_inside_unit_disc(den)
+        return count_zeros_in_unit_disc(den)
 
     def fsp(self):
         """The unconstrained GPC as a filtered Smith predictor (eqs. 2.45-2.47).
@@ -571,7 +568,7 @@ class DTCGPC(GPC):
     """
 
     def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, Fr, limits=None, soft_y=None, solver="daqp", Ts=None):
-        model = _as_model(model, Ts)
+        model = as_discrete_model(model, Ts)
         self._pred = FilteredSmithPredictor(model, 1.0, Fr)  # only its S and F_r are used
         super().__init__(model, N, Nu, lam, delta, limits=limits, soft_y=soft_y, solver=solver)
 
@@ -589,16 +586,22 @@ class DTCGPC(GPC):
 
     def reset(self):
         super().reset()
-        self._pred._S.reset()
-        self._pred._Fr.reset()
+        self._pred.reset()
         self.y_p = 0.0
 
-    def _history_for_prediction(self, y):
-        self.y_p = self._pred._S.peek() + self._pred._Fr.step(y)
-        return super()._history_for_prediction(self.y_p)
+    def push_output(self, y):
+        """:meth:`GPC.push_output` with the FSP prediction ``y_p(k)`` of ``y(k+d)`` in place of ``y(k)``.
+
+        Parameters
+        ----------
+        y : float
+            The measured output ``y(k)``; ``y_p(k) = S u + F_r y`` is formed from it.
+        """
+        self.y_p = self._pred.predict(y)
+        return super().push_output(self.y_p)
 
     def update(self, u_applied):
-        self._pred._S.step(float(u_applied))
+        self._pred.advance(float(u_applied))
         super().update(u_applied)
 
     def fsp(self):
@@ -613,5 +616,5 @@ class DTCGPC(GPC):
             eq = self.fsp()
             Nr, Dr = eq.Fr
             Nf, Df = eq.F
-            cached = self._two_dof = (eq._eq_polys(), (npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr)))
+            cached = self._two_dof = (eq.feedback_polynomials(), (npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr)))
         return cached

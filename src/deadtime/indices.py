@@ -20,13 +20,17 @@ evaluated up to the Nyquist frequency ``pi/Ts``.
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.polynomial import polynomial as npoly
 from scipy.optimize import brentq, minimize_scalar
 
+from .controller import HasCharacteristicFrequencies, HasFeedbackPolynomials, HasUnstablePoles
+from .discretize import c2d
 from .plants import DelayedTF, as_delayed_tf
+from .polynomials import count_zeros_in_unit_disc, evaluate_z, tf_to_z
+from .validation import ParameterTypeError, check_integer, check_nonnegative, check_real, is_real
 
 __all__ = [
     "performance_index",
@@ -77,11 +81,9 @@ def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L, per_s
     e = np.asarray(r, dtype=float) - np.asarray(y, dtype=float)
     if t.ndim != 1 or e.shape != t.shape or t.size < 2:
         raise ValueError("t, r and y must be 1-D arrays of the same length (at least 2 samples)")
-    for name, v in (("t_r", t_r), ("t_p", t_p), ("L", L)):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
-            raise ValueError(f"{name} must be a finite number, got {v!r}")
-    if L < 0:
-        raise ValueError(f"L (dead time) must be >= 0, got {L}")
+    t_r = check_real("t_r", t_r)
+    t_p = check_real("t_p", t_p)
+    L = check_nonnegative("L (dead time)", L)
     if not t_r <= t_p:
         raise ValueError(f"t_r ({t_r}) must not come after t_p ({t_p})")
     if t_p + 2 * L > t[-1]:
@@ -94,32 +96,33 @@ def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L, per_s
 
 # --------------------------------------------------------------------- loops
 def _controller_info(controller):
-    """(freqresp callable of w, dt, characteristic frequencies) for a controller-like object."""
-    try:
-        import control
-    except ImportError:  # pragma: no cover
-        control = None
-    if control is not None and isinstance(controller, control.TransferFunction):
+    """(freqresp callable of w, dt, characteristic frequencies, unstable pole count) of a controller.
+
+    Accepts a python-control TF, a number, a :class:`DelayedTF`, or an object
+    of the analysis protocol (:class:`deadtime.controller.Analysable`, whose
+    ``dt`` may also be given as ``Ts``).
+    """
+    import control
+
+    if isinstance(controller, control.TransferFunction):
         if controller.ninputs != 1 or controller.noutputs != 1:
             raise ValueError("the controller must be SISO")
         dt = controller.dt
         if dt is True:
             raise ValueError("the controller is discrete with an unspecified sampling period (dt=True)")
         dt = float(dt or 0.0)
+        if dt:
+            num_x, den_x = tf_to_z(controller, "the controller")
+            f = lambda w: evaluate_z(num_x, den_x, w, dt)  # noqa: E731
+            return f, dt, [], count_zeros_in_unit_disc(den_x)
         num = np.asarray(controller.num[0][0], dtype=float)
         den = np.asarray(controller.den[0][0], dtype=float)
         poles = np.roots(den) if den.size > 1 else np.zeros(0)
-        if dt:
-            f = lambda w: np.polyval(num, np.exp(1j * w * dt)) / np.polyval(den, np.exp(1j * w * dt))  # noqa: E731
-            freqs = []
-            unstable = int(np.sum(np.abs(poles) > 1 + 1e-9))
-        else:
-            f = lambda w: np.polyval(num, 1j * w) / np.polyval(den, 1j * w)  # noqa: E731
-            roots = np.concatenate([np.roots(num) if num.size > 1 else [], poles])
-            freqs = [abs(z) for z in roots if abs(z) > 0]
-            unstable = int(np.sum(poles.real > 1e-9))
-        return f, dt, freqs, unstable
-    if isinstance(controller, numbers.Real) and not isinstance(controller, bool):
+        f = lambda w: np.polyval(num, 1j * w) / np.polyval(den, 1j * w)  # noqa: E731
+        roots = np.concatenate([np.roots(num) if num.size > 1 else [], poles])
+        freqs = [abs(z) for z in roots if abs(z) > 0]
+        return f, dt, freqs, int(np.sum(poles.real > 1e-9))
+    if is_real(controller):
         k = float(controller)
         return (lambda w: np.full(np.shape(w), k, dtype=complex)), 0.0, [], 0
     if isinstance(controller, DelayedTF):
@@ -127,18 +130,18 @@ def _controller_info(controller):
         return controller.freqresp, 0.0, freqs, int(np.sum(controller.poles().real > 1e-9))
     fr = getattr(controller, "freqresp", None)
     if not callable(fr):
-        raise TypeError(
-            "controller must be a python-control TransferFunction, a number, or an object with freqresp(w)"
+        raise ParameterTypeError(
+            "controller must be a python-control TransferFunction, a number, or an object with freqresp(w) and dt "
+            "(deadtime.controller.Analysable)"
         )
     dt = getattr(controller, "dt", None)
     if dt is None:
         dt = getattr(controller, "Ts", 0.0)
     dt = float(dt or 0.0)
-    unstable = getattr(controller, "unstable_poles", 0)
-    if callable(unstable):
-        unstable = unstable()
-    freqs = getattr(controller, "characteristic_frequencies", None)
-    freqs = [float(f) for f in freqs() if np.isfinite(f) and f > 0] if callable(freqs) else []
+    unstable = controller.unstable_pole_count() if isinstance(controller, HasUnstablePoles) else 0
+    freqs = []
+    if isinstance(controller, HasCharacteristicFrequencies):
+        freqs = [float(f) for f in controller.characteristic_frequencies() if np.isfinite(f) and f > 0]
     return (lambda w: np.asarray(fr(np.asarray(w, dtype=float)), dtype=complex)), dt, freqs, int(unstable)
 
 
@@ -146,8 +149,6 @@ def _loop_function(controller, plant):
     """``w -> L(jw)`` for the loop ``C P``, with the plant (and its ZOH model) prepared once."""
     f, dt = _controller_info(controller)[:2]
     if dt:
-        from .discretize import c2d
-
         Pfr = c2d(plant, dt).freqresp
     else:
         Pfr = as_delayed_tf(plant).freqresp
@@ -199,7 +200,7 @@ class Margins:
                 f"wc = {self.wc:.4g} rad/s, DM = {self.DM:.4g} s, GM = {self.GM:.3g}")
 
 
-def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
+def margins(controller, plant, w=None, *, exact_dm=True):
     """Ms, delay margin, phase margin and gain margin of the loop ``C P``.
 
     Parameters
@@ -234,6 +235,11 @@ def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
     loop is re-sampled exactly, and the estimate is iterated until the loop
     reaches the stability boundary. ``exact_dm=False`` keeps the estimate.
     """
+    return _margins(controller, plant, w, exact_dm=exact_dm, dm_only=False)
+
+
+def _margins(controller, plant, w, exact_dm, dm_only):
+    """:func:`margins`; ``dm_only`` skips what the delay-margin iteration does not need (Ms, GM)."""
     _, dt, _, c_unstable = _controller_info(controller)
     grid = _default_grid(controller, plant) if w is None else np.sort(np.asarray(w, dtype=float))
     if grid.ndim != 1 or grid.size < 3 or np.any(grid <= 0):
@@ -248,7 +254,7 @@ def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
     i = int(np.argmax(S))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     w_Ms, Ms = grid[i], S[i]
-    if b > a and not _dm_only:
+    if b > a and not dm_only:
         res = minimize_scalar(lambda lw: -1.0 / abs(1.0 + Lfun(np.array([np.exp(lw)]))[0]),
                               bounds=(np.log(a), np.log(b)), method="bounded", options={"xatol": 1e-10})
         if -res.fun > Ms:
@@ -278,7 +284,7 @@ def margins(controller, plant, w=None, *, exact_dm=True, _dm_only=False):
     # Phase crossovers: L real and negative (imag changes sign with real part < 0).
     im = Lw.imag
     GM, wpc = np.inf, np.nan
-    cand = [] if _dm_only else np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:]))
+    cand = [] if dm_only else np.flatnonzero(np.sign(im[:-1]) != np.sign(im[1:]))
     cand = [j for j in cand if not (Lw[j].real >= 0 and Lw[j + 1].real >= 0)]
     # GM is set by the phase crossover with the largest |L|: refine the few largest on the grid
     # (loops with a dead time have hundreds of phase crossovers at high frequency).
@@ -312,30 +318,20 @@ def _sampled_loop_stable(controller, P, dt):
     of that polynomial on the unit circle, which stays reliable at the high degrees a dead time
     gives (polynomial roots would not).
     """
-    polys = None
-    try:
-        import control
-    except ImportError:  # pragma: no cover
-        control = None
-    if control is not None and isinstance(controller, control.TransferFunction):
-        from .controller import _tf_z
+    import control
 
-        polys = _tf_z(controller, "controller")
-    elif callable(getattr(controller, "feedback_polynomials", None)):
+    polys = None
+    if isinstance(controller, control.TransferFunction):
+        polys = tf_to_z(controller, "controller")
+    elif isinstance(controller, HasFeedbackPolynomials):
         polys = controller.feedback_polynomials()
     if polys is None:
         return None
-    from numpy.polynomial import polynomial as npoly
-
-    from .smith import _zeros_inside_unit_disc
-
-    from .discretize import c2d
-
     Nc, Dc = (np.asarray(p, dtype=float) for p in polys)
     G = c2d(P, dt)
     char = npoly.polyadd(npoly.polymul(Dc, G.a), npoly.polymul(Nc, G.num))
     try:
-        n_in = _zeros_inside_unit_disc(char, strip_unit_roots=False)
+        n_in = count_zeros_in_unit_disc(char, strip_unit_roots=False)
     except ValueError:   # a closed-loop pole on the unit circle: not asymptotically stable
         return False
     return n_in == 0
@@ -350,7 +346,7 @@ def _sampled_delay_margin(controller, P, estimate, dt, w, rtol=1e-4):
     boundary is bracketed and found by bisection to ``rtol`` (relative).
     """
     def check(extra):
-        return margins(controller, DelayedTF(P.num, P.den, P.delay + extra), w=w, exact_dm=False, _dm_only=True)
+        return _margins(controller, DelayedTF(P.num, P.den, P.delay + extra), w, exact_dm=False, dm_only=True)
 
     lo, step = 0.0, float(estimate)
     hi = None
@@ -480,11 +476,9 @@ def uncertainty_bound(plant_n, w, gain=0.0, tau=0.0, delay=0.0, n_grid=11):
     """
     Pn = as_delayed_tf(plant_n)
     w = np.asarray(w, dtype=float)
-    for name, v in (("gain", gain), ("tau", tau), ("delay", delay)):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not (0 <= v < 1):
-            raise ValueError(f"{name} must be a relative error in [0, 1), got {v!r}")
-    if not isinstance(n_grid, numbers.Integral) or n_grid < 2:
-        raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
+    gain, tau, delay = (check_real(f"{name} (a relative error)", v, low=0.0, high=1.0, high_open=True)
+                        for name, v in (("gain", gain), ("tau", tau), ("delay", delay)))
+    check_integer("n_grid", n_grid, low=2)
     base = np.polyval(Pn.num, 1j * w) / np.polyval(Pn.den, 1j * w)
     ks = (-gain, gain) if gain else (0.0,)
     taus = np.linspace(-tau, tau, n_grid) if tau else (0.0,)

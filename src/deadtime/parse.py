@@ -2,8 +2,9 @@
 
 CSPS (the MATLAB tool of the thesis) describes a plant as a text expression in
 the Laplace variable ``s`` with an optional dead time ``exp(-L*s)``.
-:func:`parse_plant` reads such a string into a :class:`~deadtime.plants.DelayedTF`
-with a real tokenizer and a recursive-descent parser; nothing is ever passed to
+:func:`parse_transfer_function` reads such a string into the coefficients and
+the dead time of the plant (and :func:`deadtime.parse_plant` into a
+:class:`~deadtime.DelayedTF`) with a real tokenizer and a recursive-descent parser; nothing is ever passed to
 ``eval``, ``exec`` or a computer-algebra system, so arbitrary text is safe.
 
 Grammar (EBNF; whitespace is allowed between any two tokens)::
@@ -51,9 +52,10 @@ import re
 
 import numpy as np
 
-from .plants import DelayedTF
+from .polynomials import cancel_common_roots, trim
+from .validation import ParameterTypeError, check_integer
 
-__all__ = ["parse_plant"]
+__all__ = ["parse_transfer_function", "MAX_LENGTH", "MAX_DEPTH", "MAX_EXPONENT"]
 
 MAX_LENGTH = 2000
 """Longest accepted plant string (characters)."""
@@ -136,14 +138,6 @@ def _polymul(a, b):
     return np.convolve(a, b)
 
 
-def _trim(p):
-    """Drop leading zeros; the zero polynomial is ``[0.0]``."""
-    nz = np.flatnonzero(p)
-    if nz.size == 0:
-        return np.zeros(1)
-    return np.asarray(p[nz[0]:], dtype=float)
-
-
 def _is_zero(p):
     return p.size == 1 and p[0] == 0
 
@@ -164,138 +158,10 @@ def _strip_common_s(num, den):
     return num, den
 
 
-def _roots(p):
-    """Roots of ``p``, or ``None`` if they cannot be computed reliably."""
-    if p.size < 2:
-        return np.zeros(0, dtype=complex)
-    try:
-        z = np.roots(p)
-    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
-        return None
-    return z if np.all(np.isfinite(z)) else None
-
-
-def _sample_points(num, den):
-    """Complex test points spread over the scales of the roots of num and den."""
-    mags = []
-    for p in (num, den):
-        z = _roots(p)
-        if z is not None:
-            mags.extend(abs(z[z != 0]))
-    lo, hi = (min(mags), max(mags)) if mags else (1.0, 1.0)
-    radii = np.geomspace(lo / 10, hi * 10, 9)
-    angles = np.array([np.pi / 2, np.pi / 3, 0.77 * np.pi, 0.13 * np.pi])
-    return (radii[:, None] * np.exp(1j * angles[None, :])).ravel()
-
-
-class _Reference:
-    """The fraction n0/d0 evaluated once at the test points."""
-
-    def __init__(self, n0, d0, pts):
-        self.pts = pts
-        r = np.abs(pts)
-        self.r = r
-        self.n = np.polyval(n0, pts)
-        self.d = np.polyval(d0, pts)
-        self.n_abs = np.polyval(np.abs(n0), r)
-        self.d_abs = np.polyval(np.abs(d0), r)
-
-    def mismatch(self, n1, d1):
-        """Largest relative residual of n1/d1 == n0/d0 at the test points
-        (cross-multiplied and scaled by the size of the terms, so that it is a
-        rounding-error measure that does not blow up near roots)."""
-        lhs = np.polyval(n1, self.pts) * self.d - self.n * np.polyval(d1, self.pts)
-        scale = (np.polyval(np.abs(n1), self.r) * self.d_abs
-                 + self.n_abs * np.polyval(np.abs(d1), self.r))
-        with np.errstate(all="ignore"):
-            err = np.abs(lhs) / scale
-        if not np.all(np.isfinite(err)):
-            return np.inf
-        return float(err.max())
-
-
 def _cancel_roots(num, den):
-    """Cancel common roots of ``num`` and ``den`` that agree to ``_ROOT_RTOL``.
-
-    Conservative: a factor (s - r), or (s^2 - 2 Re(r) s + |r|^2) for a complex
-    pair, is removed only if a root of num and a root of den agree to
-    ``_ROOT_RTOL`` (relative) *and* the reduced fraction still equals the
-    original one to rounding error at test points spread over the scales of
-    the roots (ill-conditioned roots, e.g. of high-degree polynomials with
-    clustered or repeated roots, fail this check and are left alone).
-    """
-    if num.size < 2 or den.size < 2:
-        return num, den
-    ref = _Reference(num, den, _sample_points(num, den))
-    rejected = []
-    while num.size >= 2 and den.size >= 2:
-        zn, zd = _roots(num), _roots(den)
-        if zn is None or zd is None or zd.size == 0:
-            break
-        candidates = []
-        for z in zn:
-            if z.imag < 0:
-                continue  # handled with its conjugate
-            j = int(np.argmin(np.abs(zd - z)))
-            p = zd[j]
-            gap = abs(z - p)
-            tol = _ROOT_RTOL * max(abs(z), abs(p))
-            if gap <= tol:
-                r = (z + p) / 2
-                if not any(abs(r - q) <= tol for q in rejected):
-                    candidates.append((gap / max(abs(z), abs(p)), r))
-        candidates.sort(key=lambda c: c[0])
-        accepted = False
-        for _, r in candidates:
-            if abs(r.imag) <= _ROOT_RTOL * abs(r):
-                factor = np.array([1.0, -r.real])
-            else:
-                factor = np.array([1.0, -2.0 * r.real, abs(r) ** 2])
-            if factor.size > num.size or factor.size > den.size:
-                rejected.append(r)
-                continue
-            best = None
-            for backward in (False, True):
-                qn = _trim(_deflate(num, factor, backward))
-                qd = _trim(_deflate(den, factor, backward))
-                if not (np.all(np.isfinite(qn)) and np.all(np.isfinite(qd))) or _is_zero(qd):
-                    continue
-                err = ref.mismatch(qn, qd)
-                if best is None or err < best[0]:
-                    best = (err, qn, qd)
-            if best is not None and best[0] <= _CANCEL_RTOL:
-                num, den = best[1], best[2]
-                accepted = True
-                break
-            rejected.append(r)
-        if not accepted:
-            break
-    return num, den
-
-
-def _divide_monic(p, f):
-    """Quotient of ``p`` by the monic ``f`` (synthetic division; remainder dropped)."""
-    m = f.size - 1
-    n = p.size - 1 - m
-    q = np.zeros(n + 1)
-    work = [float(c) for c in p]
-    for i in range(n + 1):
-        c = work[i]
-        q[i] = c
-        if c:
-            for j in range(1, m + 1):
-                work[i + j] -= c * f[j]
-    return q
-
-
-def _deflate(p, factor, backward):
-    """Quotient of ``p / factor`` for a monic ``factor``. ``backward`` divides the
-    reversed polynomials (in powers of 1/s), which is the stable direction for
-    roots outside the unit circle."""
-    if not backward:
-        return _divide_monic(p, factor)
-    rev = factor[::-1]
-    return _divide_monic(p[::-1] / rev[0], rev / rev[0])[::-1]
+    """Cancel the common roots of ``num`` and ``den`` (descending powers of ``s``) that agree to
+    ``_ROOT_RTOL``, keeping the fraction the same function (:func:`deadtime.polynomials.cancel_common_roots`)."""
+    return cancel_common_roots(num, den, descending=True, rtol=_ROOT_RTOL, check_rtol=_CANCEL_RTOL)
 
 
 # ---------------------------------------------------------------- values
@@ -419,7 +285,7 @@ class _Parser:
             self._precheck_degree(max(_deg(a.num) + _deg(b.den), _deg(b.num) + _deg(a.den)), op)
             num = np.polyadd(_polymul(a.num, b.den), _polymul(b.num, a.den))
             den = _polymul(a.den, b.den)
-        num, den = _strip_common_s(_trim(num), _trim(den))
+        num, den = _strip_common_s(trim(num, descending=True), trim(den, descending=True))
         return self._check(_Value(num, den, a.delay), op)
 
     def _mul(self, a, b, op):
@@ -427,8 +293,8 @@ class _Parser:
             return _Value(np.zeros(1), np.ones(1), 0.0)
         self._precheck_degree(_deg(a.num) + _deg(b.num), op)
         self._precheck_degree(_deg(a.den) + _deg(b.den), op)
-        num = _trim(_polymul(a.num, b.num))
-        den = _trim(_polymul(a.den, b.den))
+        num = trim(_polymul(a.num, b.num), descending=True)
+        den = trim(_polymul(a.den, b.den), descending=True)
         num, den = _strip_common_s(num, den)
         return self._check(_Value(num, den, _combine_delays(a.delay, b.delay)), op)
 
@@ -455,7 +321,7 @@ class _Parser:
         for _ in range(k):
             pn = _polymul(pn, num)
             pd = _polymul(pd, den)
-        return self._check(_Value(_trim(pn), _trim(pd), base.delay * n), op)
+        return self._check(_Value(trim(pn, descending=True), trim(pd, descending=True), base.delay * n), op)
 
     # -- grammar
     def parse(self):
@@ -563,7 +429,7 @@ class _Parser:
             x = float(t.text)
             if not np.isfinite(x):
                 raise ValueError(f"number {t.text!r} at position {t.pos} is not finite")
-            return _Value(_trim(np.array([x])), np.ones(1), 0.0)
+            return _Value(trim(np.array([x]), descending=True), np.ones(1), 0.0)
         if t.kind == "name":
             if t.text == "s":
                 self._advance()
@@ -617,58 +483,32 @@ class _Parser:
         return _Value(np.ones(1), np.ones(1), float(L))
 
 
-def parse_plant(text, *, max_degree=30):
-    """Parse a CSPS-style plant string into a :class:`DelayedTF`.
+def parse_transfer_function(text, *, max_degree=30):
+    """Parse a CSPS-style plant string into ``(num, den, delay)``.
+
+    The coefficients are in descending powers of ``s`` (python-control's
+    convention) with a monic denominator and common factors cancelled;
+    ``delay`` is the dead time ``L >= 0``. :func:`deadtime.parse_plant` wraps
+    the result in a :class:`~deadtime.DelayedTF`.
 
     Parameters
     ----------
-    text : str
-        The plant, e.g. ``"2*exp(-5*s)/(s*(s+1)*(0.5*s+1))"``. See the module
-        docstring for the grammar: numbers, ``s``, ``+ - * /``, ``^`` or ``**``
-        with integer exponents, parentheses and ``exp(-L*s)``.
-    max_degree : int, optional
-        Largest polynomial degree allowed anywhere during parsing.
+    text, max_degree : str, int
+        As in :func:`deadtime.parse_plant`.
 
     Returns
     -------
-    DelayedTF
-        With a monic denominator and common factors cancelled.
-
-    Raises
-    ------
-    TypeError
-        If ``text`` is not a string.
-    ValueError
-        For anything that is not a proper, non-zero rational transfer function
-        times ``exp(-L*s)`` with ``L >= 0``; the message names the offending
-        token and its 0-based position.
+    (ndarray, ndarray, float)
 
     Examples
     --------
-    >>> parse_plant("1/(s+1)*exp(-2*s)")
-    DelayedTF(num=[1.0], den=[1.0, 1.0], delay=2)
-    >>> P = parse_plant("-3*exp(-1.5*s)/(2*s+1)")
-    >>> P.num.tolist(), P.den.tolist(), P.delay
+    >>> num, den, delay = parse_transfer_function("-3*exp(-1.5*s)/(2*s+1)")
+    >>> num.tolist(), den.tolist(), delay
     ([-1.5], [1.0, 0.5], 1.5)
-    >>> parse_plant("(s+1)/((s+1)*(s+2))")
-    DelayedTF(num=[1.0], den=[1.0, 2.0], delay=0)
-    >>> parse_plant("1/s^2") == parse_plant("1/s**2") == parse_plant("s^-2")
-    True
-    >>> parse_plant("exp(-s)^2/s").delay
-    2.0
-    >>> parse_plant("2s/(s+1)^2")
-    Traceback (most recent call last):
-        ...
-    ValueError: missing operator before name 's' at position 1: implicit multiplication is not allowed, write 2*s
-    >>> parse_plant("s^2")
-    Traceback (most recent call last):
-        ...
-    ValueError: the plant is improper (numerator degree 2 > denominator degree 0); a physical plant must be proper
     """
     if not isinstance(text, str):
-        raise TypeError(f"plant must be a string, got {type(text).__name__}")
-    if isinstance(max_degree, bool) or not isinstance(max_degree, int) or max_degree < 0:
-        raise ValueError(f"max_degree must be an integer >= 0, got {max_degree!r}")
+        raise ParameterTypeError(f"plant must be a string, got {type(text).__name__}")
+    check_integer("max_degree", max_degree, low=0)
     if len(text) > MAX_LENGTH:
         raise ValueError(f"plant string too long ({len(text)} characters, at most {MAX_LENGTH})")
     with np.errstate(all="ignore"):
@@ -694,4 +534,4 @@ def parse_plant(text, *, max_degree=30):
             raise ValueError("numeric overflow while normalising the denominator")
         if not np.any(num):
             raise ValueError("the plant is numerically zero (numerator underflowed)")
-        return DelayedTF(num, den, float(v.delay) + 0.0)
+        return num, den, float(v.delay) + 0.0

@@ -16,20 +16,15 @@ method (as the CSPS tool does) into a controller for :func:`deadtime.simulate`.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
+from .antiwindup import BackCalculationPID, check_scheme
 from .controller import LinearController
-from .fsp import _check_positive, first_order_model
+from .fsp import first_order_model, lead_lag
+from .mapping import ConstraintMapping
+from .validation import check_nonnegative, check_nonzero, check_positive, check_sampling_period
 
 __all__ = ["SeriesPID", "PIDController", "pid_from_fsp"]
-
-
-def _check_nonneg(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return float(value)
 
 
 class SeriesPID:
@@ -55,13 +50,11 @@ class SeriesPID:
     dt = 0.0
 
     def __init__(self, kc, Ti, Td, alpha, Tr=None):
-        if isinstance(kc, bool) or not isinstance(kc, numbers.Real) or not np.isfinite(kc) or kc == 0:
-            raise ValueError(f"kc must be a finite non-zero number, got {kc!r}")
-        self.kc = float(kc)
-        self.Ti = _check_positive("Ti", Ti)
-        self.Td = _check_nonneg("Td", Td)
-        self.alpha = _check_positive("alpha", alpha)
-        self.Tr = None if Tr is None else _check_nonneg("Tr", Tr)
+        self.kc = check_nonzero("kc", kc)
+        self.Ti = check_positive("Ti", Ti)
+        self.Td = check_nonnegative("Td", Td)
+        self.alpha = check_positive("alpha", alpha)
+        self.Tr = None if Tr is None else check_nonnegative("Tr", Tr)
 
     # ------------------------------------------------------------ responses
     def __call__(self, s):
@@ -80,11 +73,8 @@ class SeriesPID:
         return [1.0 / t for t in times if t > 0]
 
     def reference_filter(self, s):
-        """``F(s)`` at complex ``s``."""
-        s = np.asarray(s, dtype=complex)
-        if self.Tr is None:
-            return np.ones(s.shape, dtype=complex)
-        return (1 + s * self.Tr) / (1 + s * self.Ti)
+        """``F(s) = (1 + s Tr)/(1 + s Ti)`` (eq. 2.11) at complex ``s``; 1 without a reference filter."""
+        return lead_lag(s, self.Tr, self.Ti)
 
     def tf(self):
         """``(C_PID, F)`` as continuous python-control transfer functions (``F`` is None without a filter)."""
@@ -132,22 +122,18 @@ class SeriesPID:
         Tt : float, optional
             Tracking time of back-calculation, ``>= Ts`` (default
             ``sqrt(Ti Td)`` of this series PID, or ``Ti`` for a PI, after
-            Åström and Hägglund).
+            Åström and Hägglund, and at least ``Ts``).
         """
         import control
-
-        from .antiwindup import check_scheme
 
         antiwindup = check_scheme(antiwindup)
         if Tt is not None and antiwindup != "BC":
             raise ValueError("Tt (tracking time) is a parameter of back-calculation: use it with antiwindup='BC'")
         C, F = self.tf()
-        Ts = _check_positive("Ts", Ts)
+        Ts = check_sampling_period(Ts, "Ts")
         Cz = control.sample_system(C, Ts, method="tustin")
         Fz = None if F is None else control.sample_system(F, Ts, method="tustin")
         if mapping is not None and not hasattr(mapping, "bounds"):
-            from .mapping import ConstraintMapping
-
             model = getattr(self, "model", None)
             if model is None:
                 raise ValueError("mapping=N needs the design model (a PID from pid_from_fsp); otherwise pass "
@@ -170,21 +156,15 @@ class PIDController(LinearController):
 
     def __init__(self, pid, C, Ts, F=None, *, antiwindup=None, limits=None, mapping=None, Tt=None):
         self.pid = pid
-        self._Tt = Tt
-        super().__init__(C, Ts=Ts, F=F, antiwindup=antiwindup, limits=limits, mapping=mapping)
+        law = None
+        if antiwindup == "BC":
+            if Tt is None:        # Astrom and Hagglund's rule on the series times, at least one sample
+                Tt = max(np.sqrt(pid.Ti * pid.Td) if pid.Td > 0 else pid.Ti, float(Ts))
+            law = BackCalculationPID(**pid.parallel(), Ts=Ts, Tt=Tt, method="tustin")
+            antiwindup = None
+        super().__init__(C, Ts=Ts, F=F, antiwindup=antiwindup, limits=limits, mapping=mapping, law=law)
         self.C = C
         self.F = F
-
-    def _law_for(self, antiwindup):
-        if antiwindup == "BC":
-            from .antiwindup import BackCalculationPID
-
-            pid = self.pid
-            Tt = self._Tt
-            if Tt is None:        # Astrom and Hagglund's rule on the series times
-                Tt = np.sqrt(pid.Ti * pid.Td) if pid.Td > 0 else pid.Ti
-            return BackCalculationPID(**pid.parallel(), Ts=self.Ts, Tt=Tt, method="tustin")
-        return super()._law_for(antiwindup)
 
     @property
     def law(self):
@@ -219,7 +199,7 @@ def pid_from_fsp(plant, T0, *, Tr=None):
     >>> print(f"{pid.kc:.3f} {pid.Ti:.3f} {pid.Td:.2f} {pid.alpha:.3f}")
     0.356 1.758 1.35 1.306
     """
-    T0 = _check_positive("T0", T0)
+    T0 = check_positive("T0", T0)
     m = first_order_model(plant)
     K, L = m.K, m.L
     if L <= 0:

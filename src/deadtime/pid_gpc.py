@@ -18,9 +18,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .antiwindup import BackCalculationPID
 from .controller import DiscreteController, LinearController
 from .csg import CSG, csg_constants
-from .simulate import Limits, limit_code
+from .gpc import GPC
+from .limits import Limits, limit_code
 
 __all__ = ["GPCPID", "GPCPIDController", "pid_from_gpc"]
 
@@ -54,8 +56,6 @@ def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None):
     >>> print(f"K_du = {d.K_du:.3f}, K_u = {d.K_u:.4f}, lu1_tilde = {d.lu1_tilde:.4f}")
     K_du = 1.221, K_u = 0.2575, lu1_tilde = 0.2684
     """
-    from .gpc import GPC
-
     if Nu != 2:
         raise ValueError(f"Nu must be 2: the control signal governor solves the constrained GPC for Nu = 2, got {Nu!r}")
     g = GPC(model, N, Nu=2, lam=lam, delta=delta, Ts=Ts)
@@ -160,10 +160,7 @@ class GPCPID:
         method : {"exact", "thesis"}
             The CSG's method (``handling="csg"`` only).
         """
-        if limits is None:
-            limits = Limits()
-        if not isinstance(limits, Limits):
-            raise TypeError(f"limits must be a deadtime.Limits, got {type(limits).__name__}")
+        limits = Limits.coerce(limits)
         if limits.y is not None:
             raise ValueError("the CSG handles magnitude and increment limits only; output limits are not supported")
         if handling in ("csg", "clip"):
@@ -173,7 +170,7 @@ class GPCPID:
             c.limits = limits
             return c
         if handling == "bc":
-            return _BackCalculationGPCPID(self, limits, Tt)
+            return _back_calculation_controller(self, limits, Tt)
         raise ValueError(f"handling must be 'csg', 'clip', 'bc' or None, got {handling!r}")
 
     def __repr__(self):
@@ -181,19 +178,10 @@ class GPCPID:
                 f"K_du={self.K_du:.4g}, K_u={self.K_u:.4g})")
 
 
-class _BackCalculationGPCPID(LinearController):
+def _back_calculation_controller(design, limits, Tt):
     """The PID of eq. 5.47 (eq. 2.52 with backward differences) with back-calculation."""
-
-    def __init__(self, design, limits, Tt):
-        self._design, self._Tt = design, Tt
-        super().__init__(design.pid_polynomials(), Ts=design.Ts, F=design.F, antiwindup=None, limits=limits)
-        self.antiwindup = "BC"
-
-    def _law_for(self, antiwindup):
-        from .antiwindup import BackCalculationPID
-
-        d = self._design
-        return BackCalculationPID(d.Kp, d.Ki, d.Kd, d.alpha, d.Ts, Tt=self._Tt, method="backward")
+    law = BackCalculationPID(design.Kp, design.Ki, design.Kd, design.alpha, design.Ts, Tt=Tt, method="backward")
+    return LinearController(design.pid_polynomials(), Ts=design.Ts, F=design.F, limits=limits, law=law)
 
 
 class GPCPIDController(DiscreteController):

@@ -18,7 +18,11 @@ import numbers
 
 import numpy as np
 
-__all__ = ["DelayedTF", "fopdt", "ipdt", "ufopdt", "as_delayed_tf"]
+from .parse import parse_transfer_function
+from .polynomials import trim
+from .validation import ParameterTypeError, check_nonnegative, check_nonzero, check_positive, is_real
+
+__all__ = ["DelayedTF", "fopdt", "ipdt", "ufopdt", "parse_plant", "as_delayed_tf"]
 
 
 def _as_poly(coeffs, name):
@@ -35,19 +39,11 @@ def _as_poly(coeffs, name):
         raise ValueError(f"{name} must have at least one coefficient")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} has a non-finite coefficient: {arr.tolist()}")
-    nz = np.flatnonzero(arr)
-    if nz.size == 0:
-        return np.zeros(1)
-    return arr[nz[0]:].copy()
+    return trim(arr, descending=True)
 
 
 def _check_delay(delay):
-    if isinstance(delay, bool) or not isinstance(delay, numbers.Real):
-        raise TypeError(f"delay must be a real number of seconds, got {delay!r}")
-    delay = float(delay)
-    if not np.isfinite(delay) or delay < 0:
-        raise ValueError(f"delay must be finite and >= 0 (seconds), got {delay}")
-    return delay
+    return check_nonnegative("delay (dead time, seconds)", delay)
 
 
 class DelayedTF:
@@ -237,10 +233,8 @@ def as_delayed_tf(obj, allow_scalar=False):
     if isinstance(obj, DelayedTF):
         return obj
     if isinstance(obj, str):
-        from .parse import parse_plant
-
         return parse_plant(obj)
-    if allow_scalar and isinstance(obj, numbers.Real) and not isinstance(obj, bool):
+    if allow_scalar and is_real(obj):
         return DelayedTF([float(obj)], [1.0])
     try:
         import control
@@ -249,33 +243,73 @@ def as_delayed_tf(obj, allow_scalar=False):
             return DelayedTF.from_tf(obj)
     except ImportError:  # pragma: no cover
         pass
-    raise TypeError(
+    raise ParameterTypeError(
         f"expected a DelayedTF, a control.TransferFunction or a plant string, got {type(obj).__name__}"
     )
 
 
-def _positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
-def _nonzero(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value) or value == 0:
-        raise ValueError(f"{name} must be a finite non-zero number, got {value!r}")
-    return float(value)
-
-
 def fopdt(K, tau, L):
     """First-order plus dead time: ``K e^(-L s) / (tau s + 1)``."""
-    return DelayedTF([_nonzero("K", K)], [_positive("tau", tau), 1.0], L)
+    return DelayedTF([check_nonzero("K", K)], [check_positive("tau", tau), 1.0], L)
 
 
 def ipdt(K, L):
     """Integrating plus dead time: ``K e^(-L s) / s``."""
-    return DelayedTF([_nonzero("K", K)], [1.0, 0.0], L)
+    return DelayedTF([check_nonzero("K", K)], [1.0, 0.0], L)
 
 
 def ufopdt(K, tau, L):
     """Unstable first-order plus dead time: ``K e^(-L s) / (tau s - 1)``."""
-    return DelayedTF([_nonzero("K", K)], [_positive("tau", tau), -1.0], L)
+    return DelayedTF([check_nonzero("K", K)], [check_positive("tau", tau), -1.0], L)
+
+
+def parse_plant(text, *, max_degree=30):
+    """Parse a CSPS-style plant string into a :class:`DelayedTF`.
+
+    Parameters
+    ----------
+    text : str
+        The plant, e.g. ``"2*exp(-5*s)/(s*(s+1)*(0.5*s+1))"``. See the
+        grammar in :mod:`deadtime.parse`: numbers, ``s``, ``+ - * /``, ``^`` or ``**``
+        with integer exponents, parentheses and ``exp(-L*s)``.
+    max_degree : int, optional
+        Largest polynomial degree allowed anywhere during parsing.
+
+    Returns
+    -------
+    DelayedTF
+        With a monic denominator and common factors cancelled.
+
+    Raises
+    ------
+    TypeError
+        If ``text`` is not a string.
+    ValueError
+        For anything that is not a proper, non-zero rational transfer function
+        times ``exp(-L*s)`` with ``L >= 0``; the message names the offending
+        token and its 0-based position.
+
+    Examples
+    --------
+    >>> parse_plant("1/(s+1)*exp(-2*s)")
+    DelayedTF(num=[1.0], den=[1.0, 1.0], delay=2)
+    >>> P = parse_plant("-3*exp(-1.5*s)/(2*s+1)")
+    >>> P.num.tolist(), P.den.tolist(), P.delay
+    ([-1.5], [1.0, 0.5], 1.5)
+    >>> parse_plant("(s+1)/((s+1)*(s+2))")
+    DelayedTF(num=[1.0], den=[1.0, 2.0], delay=0)
+    >>> parse_plant("1/s^2") == parse_plant("1/s**2") == parse_plant("s^-2")
+    True
+    >>> parse_plant("exp(-s)^2/s").delay
+    2.0
+    >>> parse_plant("2s/(s+1)^2")
+    Traceback (most recent call last):
+        ...
+    ValueError: missing operator before name 's' at position 1: implicit multiplication is not allowed, write 2*s
+    >>> parse_plant("s^2")
+    Traceback (most recent call last):
+        ...
+    ValueError: the plant is improper (numerator degree 2 > denominator degree 0); a physical plant must be proper
+    """
+    num, den, delay = parse_transfer_function(text, max_degree=max_degree)
+    return DelayedTF(num, den, delay)

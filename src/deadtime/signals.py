@@ -11,6 +11,8 @@ import numbers
 
 import numpy as np
 
+from .validation import check_real, is_real
+
 __all__ = ["Signal", "step", "as_signal_array"]
 
 
@@ -67,10 +69,7 @@ class Signal:
 
 def step(amplitude=1.0, at=0.0):
     """A step of ``amplitude`` switching on at time ``at`` (seconds)."""
-    for name, v in (("amplitude", amplitude), ("at", at)):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not np.isfinite(v):
-            raise ValueError(f"{name} must be a finite number, got {v!r}")
-    return Signal([(amplitude, at)])
+    return Signal([(check_real("amplitude", amplitude), check_real("at (seconds)", at))])
 
 
 def as_signal_array(sig, t, name):
@@ -83,7 +82,7 @@ def as_signal_array(sig, t, name):
     n = t.size
     if sig is None:
         return np.zeros(n)
-    if isinstance(sig, numbers.Real) and not isinstance(sig, bool):
+    if is_real(sig):
         out = np.full(n, float(sig))
     elif callable(sig):
         try:

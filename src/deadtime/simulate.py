@@ -20,65 +20,18 @@ Signal flow at sample ``k`` (time ``t_k = k*Ts``)::
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .discretize import _check_ts, zoh_state_space
+from .discretize import zoh_state_space
+from .indices import performance_index
+from .limits import Limits
 from .plants import as_delayed_tf
 from .signals import as_signal_array
+from .validation import ParameterTypeError, check_nonnegative, check_positive, check_sampling_period
 
-__all__ = ["Limits", "SimResult", "simulate", "shade_active", "limit_code"]
-
-
-def _pair(value, name):
-    if value is None:
-        return None
-    try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a (low, high) pair of numbers or None, got {value!r}") from exc
-    if np.isnan(lo) or np.isnan(hi) or not lo < hi:
-        raise ValueError(f"{name} must satisfy low < high, got ({lo}, {hi})")
-    return (lo, hi)
-
-
-@dataclass(frozen=True)
-class Limits:
-    """Actuator and output limits.
-
-    ``u``: magnitude limits ``(u_min, u_max)`` of the control signal;
-    ``du``: limits ``(du_min, du_max)`` of its increment per sample
-    (``u(k) - u(k-1)``, the thesis's Δu); ``y``: output limits. The actuator
-    enforces ``u`` and ``du``; output limits cannot be enforced by an
-    actuator, they are recorded for controllers that handle them (GPC,
-    constraint mapping) and for plots. Use ``None`` or ``±inf`` for "no limit".
-    """
-
-    u: tuple | None = None
-    du: tuple | None = None
-    y: tuple | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "u", _pair(self.u, "Limits.u"))
-        object.__setattr__(self, "du", _pair(self.du, "Limits.du"))
-        object.__setattr__(self, "y", _pair(self.y, "Limits.y"))
-        if self.du is not None and not (self.du[0] <= 0.0 <= self.du[1]):
-            raise ValueError(f"Limits.du must contain 0 (holding u must be allowed), got {self.du}")
-
-
-def limit_code(u, du, limits, tol=1e-9):
-    """Which magnitude or increment limit ``u`` (= ``u(k-1) + du``) sits on: "u_max", "u_min", "du_max",
-    "du_min" (tested in this order, within a relative ``tol``) or ""."""
-    for pair, value, names in ((limits.u, u, ("u_min", "u_max")), (limits.du, du, ("du_min", "du_max"))):
-        if pair is not None:
-            lo, hi = pair
-            if value >= hi - tol * max(1.0, abs(hi)):
-                return names[1]
-            if value <= lo + tol * max(1.0, abs(lo)):
-                return names[0]
-    return ""
+__all__ = ["SimResult", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs", "label_time_axes"]
 
 
 @dataclass
@@ -141,39 +94,181 @@ class SimResult:
 
     def performance_index(self, t_r, t_p, L, per_sample=False):
         """IAE-based index J of eq. (2.75); see :func:`deadtime.performance_index`."""
-        from .indices import performance_index
-
         return performance_index(self, t_r=t_r, t_p=t_p, L=L, per_sample=per_sample)
 
     def plot(self, axes=None, label=None, show_limits=True, shade=False):
         """Output (top) and control (bottom) against time; returns the two axes.
 
-        ``shade=True`` shades the samples at which a limit was active on the
-        control axis (:func:`shade_active`).
-        """
-        import matplotlib.pyplot as plt
+        The control the law wanted is drawn dotted where it differs from the
+        applied one (see :func:`plot_run`).
 
-        if axes is None:
-            _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 4.5))
-        ax_y, ax_u = axes
-        if not ax_y.lines:
-            ax_y.step(self.t, self.r, where="post", color="0.5", ls="--", lw=1, label="r")
-        ax_y.plot(self.t, self.y, label=label or "y")
-        (line,) = ax_u.step(self.t, self.u_applied, where="post", label=(label or "u") + " applied")
-        wanted = self.u_unconstrained
-        if np.any(np.abs(wanted - self.u_applied) > 1e-12 * np.maximum(1.0, np.abs(wanted))):
-            ax_u.step(self.t, wanted, where="post", color=line.get_color(), ls=":", lw=1,
-                      label=(label or "u") + " wanted")
+        Parameters
+        ----------
+        axes : pair of matplotlib axes, optional
+            Where to draw (default: new ones from :func:`time_axes`).
+        label : str, optional
+            Legend label of this run.
+        show_limits : bool
+            Draw the magnitude and output limits as dash-dotted lines.
+        shade : bool
+            Shade the samples at which a limit was active on the control
+            axis (:func:`shade_active`).
+
+        Returns
+        -------
+        array of two axes
+        """
+        axes = plot_run(self, label=label or "y", axes=axes, wanted=True)
         if shade:
-            shade_active(ax_u, self)
-        if show_limits:
-            for ax, lim in ((ax_u, self.limits.u), (ax_y, self.limits.y)):
-                if lim is not None:
-                    for v in lim:
-                        if np.isfinite(v):
-                            ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
-        label_time_axes(axes)
+            shade_active(axes[1], self)
+        label_time_axes(axes, limits=self.limits if show_limits else None)
         return axes
+
+
+def time_axes(title=None, *, increments=False, cols=1, figsize=None):
+    """A new figure with the output axis on top and the control axis below, sharing the time axis.
+
+    The layout of every closed-loop figure of the course (height ratio 3:2).
+
+    Parameters
+    ----------
+    title : str, optional
+        Title of the figure (over the output axis; a figure title with
+        several columns).
+    increments : bool
+        Add a third axis for the increments ``du`` (GPC's rate limits).
+    cols : int
+        Columns of such pairs, side by side.
+    figsize : (float, float), optional
+        Size in inches (default 8 x 4.5, or 8 x 6 with increments).
+
+    Returns
+    -------
+    ndarray of axes
+        Shape ``(rows,)`` for one column, ``(rows, cols)`` otherwise.
+
+    Examples
+    --------
+    >>> axes = time_axes("a title")
+    >>> len(axes)
+    2
+    """
+    import matplotlib.pyplot as plt
+
+    rows = 3 if increments else 2
+    if figsize is None:
+        figsize = (8, 6 if increments else 4.5)
+    fig, axes = plt.subplots(rows, cols, sharex=True, figsize=figsize, height_ratios=(3, 2, 2)[:rows],
+                             squeeze=False)
+    if title:
+        if cols == 1:
+            axes[0, 0].set_title(title)
+        else:
+            fig.suptitle(title, fontsize="medium")
+    return axes[:, 0] if cols == 1 else axes
+
+
+def plot_run(res, label=None, axes=None, *, wanted=False, reference=True, **style):
+    """Draw one :class:`SimResult`: output on ``axes[0]``, applied control on ``axes[1]`` (steps).
+
+    Parameters
+    ----------
+    res : SimResult
+        The run.
+    label : str, optional
+        Legend label (the same on every axis).
+    axes : sequence of axes, optional
+        Output and control axes, and optionally a third one for the
+        increments ``du``; default: new ones from :func:`time_axes`.
+    wanted : bool
+        Also draw, dotted, the control the law wanted
+        (``res.u_unconstrained``) where it differs from the applied one.
+    reference : bool
+        Draw the reference (dashed, grey) if the output axis is still empty.
+    **style
+        Line properties for matplotlib (``color``, ``ls``, ``lw``, ...).
+
+    Returns
+    -------
+    the axes
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> res = dt.simulate(dt.fopdt(1, 1, 0.5), dt.LinearController(([0.5, -0.4], [1, -1]), Ts=0.1), 5.0)
+    >>> axes = plot_run(res, "PI")
+    >>> [line.get_label() for line in axes[0].lines]
+    ['reference r', 'PI']
+    """
+    if axes is None:
+        axes = time_axes()
+    ax_y, ax_u = axes[0], axes[1]
+    if reference and not ax_y.lines:
+        ax_y.step(res.t, res.r, where="post", color="0.5", ls="--", lw=1, label="reference r")
+    (line,) = ax_y.plot(res.t, res.y, label=label, **style)
+    style = dict(style, color=line.get_color())
+    ax_u.step(res.t, res.u_applied, where="post", label=label, **style)
+    u_w = res.u_unconstrained
+    if wanted and np.any(np.abs(u_w - res.u_applied) > 1e-12 * np.maximum(1.0, np.abs(u_w))):
+        ax_u.step(res.t, u_w, where="post", color=style["color"], ls=":", lw=1,
+                  label=f"{label}, wanted" if label else "wanted")
+    if len(axes) > 2:
+        axes[2].step(res.t[1:], np.diff(res.u_applied), where="post", label=label, **style)
+    return axes
+
+
+def plot_runs(runs, axes=None, *, title=None, wanted=False, shade=None, limits=None,
+              labels=("output y", "control u", "increment du"), fontsize="small", **style):
+    """Several :class:`SimResult` on shared output and control axes, labelled and with a legend.
+
+    Parameters
+    ----------
+    runs : dict of label -> SimResult, or sequence of SimResult
+        The runs, in drawing order.
+    axes : sequence of axes, optional
+        Where to draw (default: new ones from :func:`time_axes`; pass three
+        axes to draw the increments too).
+    title : str, optional
+        Title of a new figure.
+    wanted : bool
+        Draw the control each law wanted, dotted, where it was limited.
+    shade : label or SimResult, optional
+        Shade, on the control axis, where a limit was active in that run
+        (:func:`shade_active`).
+    limits : Limits, optional
+        Draw these magnitude and output limits (dash-dotted).
+    labels : sequence of str
+        Axis labels, top to bottom.
+    fontsize : str
+        Legend font size.
+    **style
+        Line properties applied to every run.
+
+    Returns
+    -------
+    the axes
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> P = dt.fopdt(1.0, 1.0, 0.5)
+    >>> runs = {f"Kc = {k}": dt.simulate(P, dt.LinearController(([k, -0.8 * k], [1, -1]), Ts=0.1), 5.0)
+    ...         for k in (0.5, 1.0)}
+    >>> axes = plot_runs(runs, title="two PI gains")
+    >>> axes[1].get_ylabel()
+    'control u'
+    """
+    if isinstance(runs, SimResult):
+        runs = [runs]
+    items = list(runs.items()) if isinstance(runs, dict) else [(None, r) for r in runs]
+    if axes is None:
+        axes = time_axes(title)
+    for label, res in items:
+        plot_run(res, label, axes, wanted=wanted, **style)
+    if shade is not None:
+        shade_active(axes[1], runs[shade] if not isinstance(shade, SimResult) else shade)
+    label_time_axes(axes, labels=labels, limits=limits, fontsize=fontsize)
+    return axes
 
 
 _SHADE = {"u": ("tab:red", "u limit active"), "du": ("tab:orange", "du limit active"),
@@ -206,20 +301,36 @@ def shade_active(ax, res, alpha=0.15):
     return ax
 
 
-def label_time_axes(axes):
-    """Labels, grid and legends of an (output, control) pair of time axes (shared by the plots)."""
-    ax_y, ax_u = axes
-    ax_y.set_ylabel("output")
-    ax_u.set_ylabel("control")
-    ax_u.set_xlabel("time (s)")
-    for ax in axes:
+def label_time_axes(axes, labels=("output", "control", "increment"), *, limits=None, fontsize="small"):
+    """Labels, grid and legends of a column of time axes (output, control and optionally increment).
+
+    Parameters
+    ----------
+    axes : sequence of axes
+        Top to bottom; the last one gets the time label.
+    labels : sequence of str
+        Their y labels.
+    limits : Limits, optional
+        Draw its magnitude limits on the control axis and its output limits
+        on the output axis (dash-dotted red lines).
+    fontsize : str
+        Legend font size.
+    """
+    if limits is not None:
+        for ax, pair in ((axes[1], limits.u), (axes[0], limits.y)):
+            for v in (pair or ()):
+                if np.isfinite(v):
+                    ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
+    for ax, lab in zip(axes, labels):
+        ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize=fontsize)
+    axes[-1].set_xlabel("time (s)")
 
 
 def _n_samples(t_end, Ts):
-    if isinstance(t_end, bool) or not isinstance(t_end, numbers.Real) or not np.isfinite(t_end) or t_end <= 0:
-        raise ValueError(f"t_end must be a finite number > 0 (seconds), got {t_end!r}")
+    t_end = check_positive("t_end (seconds)", t_end)
     n = int(np.floor(t_end / Ts + 1e-9)) + 1
     if n > 5_000_000:
         raise ValueError(f"t_end/Ts gives {n} samples; at most 5,000,000 are allowed")
@@ -256,25 +367,23 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
     P = as_delayed_tf(plant)
     for name in ("compute", "update"):
         if not callable(getattr(controller, name, None)):
-            raise TypeError(f"controller has no {name}() method; see deadtime.Controller for the protocol")
+            raise ParameterTypeError(f"controller has no {name}() method; see deadtime.Controller for the protocol")
     ctrl_ts = getattr(controller, "Ts", None)
     if Ts is None:
         if ctrl_ts is None:
             raise ValueError("the controller has no Ts attribute; pass Ts=")
         Ts = ctrl_ts
-    Ts = _check_ts(Ts)
+    Ts = check_sampling_period(Ts)
     if ctrl_ts is not None and abs(float(ctrl_ts) - Ts) > 1e-9 * Ts:
         raise ValueError(f"Ts={Ts} differs from the controller's Ts={ctrl_ts}")
     n = _n_samples(t_end, Ts)
-    if isinstance(noise_var, bool) or not isinstance(noise_var, numbers.Real) or not np.isfinite(noise_var) \
-            or noise_var < 0:
-        raise ValueError(f"noise_var must be a finite number >= 0, got {noise_var!r}")
+    noise_var = check_nonnegative("noise_var", noise_var)
     if limits is None:
         limits = getattr(controller, "limits", None)
         if not isinstance(limits, Limits):
             limits = Limits()
-    elif not isinstance(limits, Limits):
-        raise TypeError(f"limits must be a deadtime.Limits, got {type(limits).__name__}")
+    else:
+        limits = Limits.coerce(limits)
 
     t = np.arange(n) * Ts
     r_arr = as_signal_array(r, t, "r")
@@ -322,7 +431,8 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         try:
             uk = float(uk)
         except (TypeError, ValueError):
-            raise TypeError(f"controller.compute returned {type(uk).__name__} at sample {k}; expected a number")
+            raise ParameterTypeError(
+                f"controller.compute returned {type(uk).__name__} at sample {k}; expected a number") from None
         if not np.isfinite(uk):
             raise ValueError(f"controller.compute returned {uk} at sample {k} (t = {t[k]:g})")
         ua, code = uk, ""

@@ -18,13 +18,14 @@ All polynomials here are in powers of ``x = z^{-1}``, lowest power first.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
-from .controller import DiscreteController, DiscreteFilter, PathOutputs, _tf_z
-from .discretize import DiscreteModel, c2d
+from .antiwindup import AntiWindupLaw, ControlPath
+from .controller import DiscreteController, DiscreteFilter, LinearController, PathOutputs
+from .discretize import DiscreteModel, as_discrete_model, c2d
+from .polynomials import cancel_common_roots, count_zeros_in_unit_disc, evaluate_z, trim, z_fraction
+from .validation import check_positive
 
 __all__ = ["FilteredSmithPredictor", "SmithPredictor", "robustness_filter"]
 
@@ -32,62 +33,18 @@ _UNIT = 1e-9  # a pole with |p| >= 1 - _UNIT counts as on or outside the unit ci
 
 
 # ------------------------------------------------------------------ helpers
-def _trim(p):
-    p = np.atleast_1d(np.asarray(p, dtype=float))
-    nz = np.flatnonzero(p)
-    return p[: nz[-1] + 1] if nz.size else np.zeros(1)
-
-
 def _block(obj, Ts, name, allow_none=False):
-    """(num, den) in powers of z^-1 from a number, a (num, den) pair, or a python-control TF.
-
-    A continuous TF is discretized with Tustin's method.
-    """
+    """(num, den) in powers of z^-1 (den[0] = 1); a continuous TF is discretized with Tustin's method."""
     if obj is None:
         if allow_none:
             return None
         raise ValueError(f"{name} is required")
-    if isinstance(obj, numbers.Real) and not isinstance(obj, bool):
-        if not np.isfinite(obj):
-            raise ValueError(f"{name} must be finite, got {obj!r}")
-        return np.array([float(obj)]), np.ones(1)
-    try:
-        import control
-    except ImportError:  # pragma: no cover
-        control = None
-    if control is not None and isinstance(obj, control.TransferFunction):
-        if obj.ninputs != 1 or obj.noutputs != 1:
-            raise ValueError(f"{name} must be SISO")
-        if obj.dt in (0, None):
-            obj = control.sample_system(obj, Ts, method="tustin")
-        elif obj.dt is True or abs(obj.dt - Ts) > 1e-12 * Ts:
-            raise ValueError(f"{name} has dt={obj.dt} but the predictor runs with Ts={Ts}")
-        num, den = _tf_z(obj, name)
-        return num / den[0], den / den[0]
-    if isinstance(obj, (tuple, list)) and len(obj) == 2:
-        num = np.atleast_1d(np.asarray(obj[0], dtype=float))
-        den = np.atleast_1d(np.asarray(obj[1], dtype=float))
-        if num.ndim != 1 or den.ndim != 1 or den.size == 0 or den[0] == 0:
-            raise ValueError(f"{name}: (num, den) must be 1-D coefficient arrays in z^-1 with den[0] != 0")
-        if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-            raise ValueError(f"{name} has non-finite coefficients")
-        return num / den[0], den / den[0]
-    raise TypeError(f"{name} must be a number, a (num, den) pair in z^-1, or a python-control TransferFunction")
-
-
-def _as_model(model, Ts):
-    if isinstance(model, DiscreteModel):
-        if Ts is not None and abs(float(Ts) - model.Ts) > 1e-12 * model.Ts:
-            raise ValueError(f"Ts={Ts} differs from the model's Ts={model.Ts}")
-        return model
-    if Ts is None:
-        raise ValueError("Ts is required when the model is continuous (it is discretized with a ZOH)")
-    return c2d(model, Ts)
+    return z_fraction(obj, Ts, name, continuous="tustin")
 
 
 def _split_poles(a):
     """A(x) = A_u(x) A_s(x): A_u holds the poles with |p| >= 1 (roots x = 1/p with |x| <= 1)."""
-    a = _trim(a)
+    a = trim(a)
     if a.size == 1:
         return np.ones(1), a, np.zeros(0)
     xr = npoly.polyroots(a)  # roots in x = z^-1: x = 1/p
@@ -96,33 +53,11 @@ def _split_poles(a):
     # normalise A_u(0) = 1 (it is monic in x from polyfromroots: rescale)
     Au = Au / Au[0]
     As = npoly.polydiv(a, Au)[0]
-    return Au, _trim(As), 1.0 / xr[bad]
+    return Au, trim(As), 1.0 / xr[bad]
 
 
 def _polyval(p, x):
     return npoly.polyval(x, p)
-
-
-def _cancel_common(num, den, tol=1e-7):
-    """Remove the roots that ``num`` and ``den`` (polynomials in x) share, within ``tol``."""
-    num, den = _trim(num), _trim(den)
-    if num.size < 2 or den.size < 2:
-        return num, den
-    rn, rd = list(npoly.polyroots(num)), list(npoly.polyroots(den))
-    common = []
-    for r in list(rn):
-        for q in rd:
-            if abs(r - q) <= tol * max(1.0, abs(q)):
-                common.append(q)
-                rn.remove(r)
-                rd.remove(q)
-                break
-    if not common:
-        return num, den
-    factor = np.real(npoly.polyfromroots(common))
-    n2, _ = npoly.polydiv(num, factor)
-    d2, _ = npoly.polydiv(den, factor)
-    return _trim(n2), _trim(d2)
 
 
 # ---------------------------------------------------------------- F_r design
@@ -163,10 +98,9 @@ def robustness_filter(model, C, Tf, *, cancel=None, order=None):
     if not isinstance(model, DiscreteModel):
         raise TypeError(f"model must be a DiscreteModel (use c2d), got {type(model).__name__}")
     Ts = model.Ts
-    if isinstance(Tf, bool) or not isinstance(Tf, numbers.Real) or not np.isfinite(Tf) or Tf <= 0:
-        raise ValueError(f"Tf must be a finite number > 0 (seconds), got {Tf!r}")
+    Tf = check_positive("Tf (seconds)", Tf)
     Nc, Dc = _block(C, Ts, "C")
-    a = _trim(model.a)
+    a = trim(model.a)
     Bx = np.concatenate([[0.0], model.b])  # G_n = x B(x)/A(x)
     Au, As, p_bad = _split_poles(a)
     poles = list(p_bad)
@@ -198,7 +132,7 @@ def robustness_filter(model, C, Tf, *, cancel=None, order=None):
     Dr = np.real(npoly.polypow(np.array([1.0, -zf]), n))
     # T = Tn/Td with Tn = Nc x B, Td = Dc A + Nc x B, after removing the factors that C and G_n
     # cancel between them (a PI zero placed on the model pole): T must be evaluated at that pole.
-    Ln, Ld = _cancel_common(npoly.polymul(Nc, Bx), npoly.polymul(Dc, a))
+    Ln, Ld = cancel_common_roots(npoly.polymul(Nc, Bx), npoly.polymul(Dc, a), rtol=1e-7, check_rtol=1e-6)
     Tn = Ln
     Td = npoly.polyadd(Ld, Ln)
     d = model.d
@@ -217,50 +151,6 @@ def robustness_filter(model, C, Tf, *, cancel=None, order=None):
     if np.max(np.abs(coef.imag)) > 1e-8 * max(1.0, np.max(np.abs(coef.real))):
         raise ValueError("complex poles must be cancelled in conjugate pairs")
     return coef.real, Dr
-
-
-def _zeros_inside_unit_disc(p, strip_unit_roots=True):
-    """Zeros of the polynomial ``p(x)`` with ``|x| < 1`` (poles outside the unit circle in z).
-
-    With ``strip_unit_roots`` the roots at ``x = 1`` and ``x = -1`` are divided out first (the
-    integrator of a controller is not an unstable pole); otherwise a root on the circle raises.
-    """
-    p = _trim(p)
-    scale = np.sum(np.abs(p))
-    for root in ((1.0, -1.0) if strip_unit_roots else ()):  # integrators, Nyquist-frequency poles
-        while p.size > 1 and abs(npoly.polyval(root, p)) < 1e-9 * scale:
-            p, _ = npoly.polydiv(p, np.array([1.0, -1.0 / root]) * (-root))
-            p = _trim(p)
-    if p.size < 2:
-        return 0
-    return _winding_on_unit_circle(p)
-
-
-def _winding_on_unit_circle(p, max_points=2_000_000):
-    """Winding number of ``p(e^{j theta})``, theta from 0 to 2 pi, with adaptive refinement.
-
-    Near a root close to the circle the phase turns by about pi over an arc as wide as the
-    root's distance from it; arcs where one step turns the phase by more than 0.5 rad are split
-    until none does, so roots very close to the circle (slow poles of sampled loops) are counted
-    right. A value that is exactly zero (a root on the circle) raises ``ValueError``.
-    """
-    theta = np.linspace(0.0, 2 * np.pi, max(4096, 16 * p.size) + 1)
-    vals = npoly.polyval(np.exp(1j * theta), p)
-    for _ in range(60):
-        if np.any(vals == 0):
-            raise ValueError("a root lies on the unit circle")
-        step = np.angle(vals[1:] / vals[:-1])
-        bad = np.flatnonzero(np.abs(step) > 0.5)
-        if bad.size == 0:
-            return int(round(np.sum(step) / (2 * np.pi)))
-        if theta.size + 15 * bad.size > max_points:
-            break
-        extra = (theta[bad, None] + (theta[bad + 1] - theta[bad])[:, None] * np.arange(1, 16)[None, :] / 16).ravel()
-        theta = np.concatenate([theta, extra])
-        order = np.argsort(theta)
-        theta = theta[order]
-        vals = np.concatenate([vals, npoly.polyval(np.exp(1j * extra), p)])[order]
-    raise ValueError("a root lies on the unit circle (to the resolution of the count)")
 
 
 def _unique_with_multiplicity(poles, tol=1e-6):
@@ -303,9 +193,9 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
         :mod:`deadtime.antiwindup`); RG corrects the reference entering ``F``.
     limits : Limits, optional
         Limits the controller enforces itself (as :class:`deadtime.LinearController`).
-    mapping : int or ConstraintMapping, optional
-        Constraint mapping for the output limits in ``limits``; an integer
-        ``N`` builds it on the predictor's model.
+    mapping : ConstraintMapping, optional
+        Constraint mapping for the output limits in ``limits``
+        (:meth:`deadtime.FSPDesign.controller` also takes an integer ``N``).
 
     Notes
     -----
@@ -315,7 +205,7 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
     """
 
     def __init__(self, model, C, Fr, F=None, Ts=None, *, antiwindup=None, limits=None, mapping=None):
-        model = _as_model(model, Ts)
+        model = as_discrete_model(model, Ts)
         super().__init__(model.Ts)
         self.model = model
         Ts = self.Ts
@@ -325,12 +215,6 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
         self._build_S()
         self._Fr = DiscreteFilter(*self._Frp)
         self._S = DiscreteFilter(*self._Sp)
-        if mapping is not None and not hasattr(mapping, "bounds"):
-            from .mapping import ConstraintMapping
-
-            mapping = ConstraintMapping(model, mapping)
-        from .antiwindup import AntiWindupLaw, ControlPath
-
         self.path = ControlPath(AntiWindupLaw(*self._Cp, scheme=antiwindup), self._Fp, limits, mapping)
         self.antiwindup = self.path.scheme
         self.limiter = self.path.limiter
@@ -340,7 +224,7 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
     def _build_S(self):
         m = self.model
         Nr, Dr = self._Frp
-        a = _trim(m.a)
+        a = trim(m.a)
         Bx = np.concatenate([[0.0], m.b])
         Q = npoly.polysub(Dr, np.concatenate([np.zeros(m.d), Nr]))  # Dr - x^d Nr
         Au, As, p_bad = _split_poles(a)
@@ -426,14 +310,40 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
             f.reset()
         self.y_p = 0.0
 
+    def predict(self, y):
+        """The prediction ``y_p(k) = S u + F_r y(k)`` of ``y(k+d)`` (eq. 2.7), after measuring ``y(k)``.
+
+        Pushes ``y(k)`` into ``F_r``; ``S`` has already been advanced with
+        ``u(k-1)`` by :meth:`advance`. Also stored as ``y_p``.
+
+        Parameters
+        ----------
+        y : float
+            The measured output ``y(k)``.
+
+        Returns
+        -------
+        float
+        """
+        self.y_p = self._S.peek() + self._Fr.step(y)
+        return self.y_p
+
+    def advance(self, u_applied):
+        """Advance ``S(z)`` with the control the actuator applied at this sample.
+
+        Parameters
+        ----------
+        u_applied : float
+            ``u(k)`` as applied.
+        """
+        self._S.step(u_applied)
+
     def compute(self, r, y):
-        y_p = self._S.peek() + self._Fr.step(y)
-        self.y_p = y_p
-        return self.path.compute(r, y_p, y)
+        return self.path.compute(r, self.predict(y), y)
 
     def update(self, u_applied):
         self.path.update(u_applied)
-        self._S.step(u_applied)
+        self.advance(u_applied)
 
     # ----------------------------------------------------- linear analysis
     def _eq_polys(self):
@@ -472,8 +382,6 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
     def equivalent(self):
         """The equivalent 2DOF controller of Fig. 5: a :class:`deadtime.LinearController` with
         ``C_eq = C F_r / (1 + C S)`` and ``F_eq = F / F_r``."""
-        from .controller import LinearController
-
         num, den = self._eq_polys()
         Nr, Dr = self._Frp
         Nf, Df = self._Fp if self._Fp is not None else (np.ones(1), np.ones(1))
@@ -483,10 +391,9 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
     def freqresp(self, w):
         """``C_eq(e^{jwTs})``, ``w`` in rad/s, so :func:`deadtime.margins` works on the FSP."""
         num, den = self._eq_polys()
-        x = np.exp(-1j * np.asarray(w, dtype=float) * self.Ts)
-        return _polyval(num, x) / _polyval(den, x)
+        return evaluate_z(num, den, w, self.Ts)
 
-    def unstable_poles(self):
+    def unstable_pole_count(self):
         """Poles of ``C_eq`` outside the unit circle (for the Nyquist count of :func:`deadtime.margins`).
 
         The denominator has the degree of the dead time in samples, too high for
@@ -494,7 +401,7 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
         principle on the unit circle, after dividing out the integrator at ``z = 1``.
         """
         _, den = self._eq_polys()
-        return _zeros_inside_unit_disc(_trim(den))
+        return count_zeros_in_unit_disc(den)
 
     def __repr__(self):
         name = type(self).__name__
@@ -516,8 +423,8 @@ class SmithPredictor(FilteredSmithPredictor):
     """
 
     def __init__(self, model, C, F=None, Ts=None, **kwargs):
-        model = _as_model(model, Ts)
-        a = _trim(model.a)
+        model = as_discrete_model(model, Ts)
+        a = trim(model.a)
         if a.size > 1:
             pz = 1.0 / npoly.polyroots(a)
             unstable = pz[np.abs(pz) > 1 + _UNIT]

@@ -12,13 +12,17 @@ from __future__ import annotations
 import numpy as np
 
 from .controller import LinearController
+from .csg import CSG
 from .discretize import c2d
-from .indices import loop_response, margins
 from .fsp import fsp_tuning
+from .gpc import GPC
+from .indices import loop_response, margins
+from .limits import Limits
+from .mapping import ConstraintMapping
 from .pid import pid_from_fsp
 from .plants import DelayedTF, fopdt, ipdt, ufopdt
-from .simulate import Limits, label_time_axes, simulate
 from .signals import step
+from .simulate import label_time_axes, shade_active, simulate
 
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
            "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer",
@@ -308,8 +312,6 @@ def gpc_figure(N=9, Nu=1, lam=5.0, u_max=None, du_max=None, plant=None, Ts=0.1, 
     """
     import matplotlib.pyplot as plt
 
-    from .gpc import GPC
-
     P = ipdt(1.0, 1.0) if plant is None else plant
     lim = Limits(u=None if u_max is None else (-0.1, float(u_max)),
                  du=None if du_max is None else (-float(du_max), float(du_max)))
@@ -440,8 +442,6 @@ def mapping_figure(T0=0.72, N=9, y_max=1.1, u_max=0.6, du_max=0.1, antiwindup="E
     """
     import matplotlib.pyplot as plt
 
-    from .mapping import ConstraintMapping
-
     model = ipdt(1.0, 1.0)
     plant = ipdt(1.0 + gain_error, 1.0 + delay_error)
     pid = pid_from_fsp(model, T0)
@@ -464,8 +464,6 @@ def mapping_figure(T0=0.72, N=9, y_max=1.1, u_max=0.6, du_max=0.1, antiwindup="E
         ax_u.step(res.t, res.u_applied, where="post", color=c, lw=1.0, label=name)
         info[name] = {"J": res.performance_index(t_r=1.0, t_p=50.0, L=1.0, per_sample=True),
                       "y_max": float(res.y.max())}
-    from .simulate import shade_active
-
     shade_active(ax_u, runs[f"with mapping (N = {int(N)})"])
     for ax, pair in ((ax_u, lim.u), (ax_y, lim.y)):
         for v in pair:
@@ -540,9 +538,6 @@ def csg_figure(du_uc=(0.81, -2.83), u_prev=0.74, H=None, du_limits=(-1.0, 1.0), 
     """
     import matplotlib.pyplot as plt
     from scipy.linalg import sqrtm
-
-    from .csg import CSG
-    from .gpc import GPC
 
     if H is None:
         H = GPC(DelayedTF([2.0], [1.0, 12.0, 24.0]), 10, 2, 0.0, Ts=0.02).H

@@ -95,7 +95,7 @@ _REFIRE_INTERVAL = 0.1
 # --------------------------------------------------------------------------
 
 
-def _fmt_num(x: Any) -> str:
+def format_number(x: Any) -> str:
     """Format a number of points or seconds: ``2``, ``0.5``, ``1.25``."""
     try:
         f = float(x)
@@ -133,8 +133,8 @@ class CheckResult:
     def line(self) -> str:
         """The line printed by :func:`check`, e.g. ``[ex1] passed: 2/2 points``."""
         if self.passed:
-            return f"[{self.exercise}] passed: {_fmt_num(self.points)}/{_fmt_num(self.max_points)} points"
-        return f"[{self.exercise}] {_fmt_num(self.points)}/{_fmt_num(self.max_points)} points: {self.message}"
+            return f"[{self.exercise}] passed: {format_number(self.points)}/{format_number(self.max_points)} points"
+        return f"[{self.exercise}] {format_number(self.points)}/{format_number(self.max_points)} points: {self.message}"
 
     def to_dict(self) -> dict:
         """A JSON-serialisable dict with the five fields."""
@@ -179,7 +179,7 @@ def summary() -> None:
     res = results()
     got = sum(r.points for r in res)
     total = sum(r.max_points for r in res)
-    lines = [f"Total: {_fmt_num(got)}/{_fmt_num(total)} points"]
+    lines = [f"Total: {format_number(got)}/{format_number(total)} points"]
     lines += ["  " + r.line() for r in res if not r.passed]
     print("\n".join(lines), flush=True)
 
@@ -336,7 +336,7 @@ def check(
             outcome = _run_in_thread(test, float(timeout))
         if outcome is _TIMED_OUT:
             message = (
-                f"timed out after {_fmt_num(timeout)} s "
+                f"timed out after {format_number(timeout)} s "
                 "(an infinite loop, or a simulation that is too long?)"
             )
     except KeyboardInterrupt:
@@ -344,7 +344,7 @@ def check(
     except AssertionError as exc:
         message = _assertion_message(exc)
     except _CheckTimeout:  # pragma: no cover - defensive, handled in _run_with_alarm
-        message = f"timed out after {_fmt_num(timeout)} s (an infinite loop, or a simulation that is too long?)"
+        message = f"timed out after {format_number(timeout)} s (an infinite loop, or a simulation that is too long?)"
     except BaseException as exc:  # noqa: BLE001 - a check must never raise
         message = _exception_message(exc)
 

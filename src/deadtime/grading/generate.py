@@ -152,7 +152,8 @@ class SolutionMarkerError(ValueError):
 # --------------------------------------------------------------------------
 
 
-def _source(cell) -> str:
+def cell_source(cell) -> str:
+    """The source of a notebook cell as one string (nbformat keeps it as a string or a list of lines)."""
     src = cell.get("source", "")
     return "".join(src) if isinstance(src, list) else src
 
@@ -196,7 +197,7 @@ def _sha(obj) -> str:
 
 def source_sha256(nb) -> str:
     """sha256 (hex) of the JSON list of the notebook's cell sources (``["src1", "src2", ...]``)."""
-    return _sha([_source(c) for c in nb.cells])
+    return _sha([cell_source(c) for c in nb.cells])
 
 
 def content_sha256(nb) -> str:
@@ -205,7 +206,7 @@ def content_sha256(nb) -> str:
     Outputs, metadata and ids do not count: running a student notebook does
     not make it "modified", editing a cell does.
     """
-    return _sha([[c.get("cell_type", ""), _source(c)] for c in nb.cells])
+    return _sha([[c.get("cell_type", ""), cell_source(c)] for c in nb.cells])
 
 
 def is_check_cell(cell) -> bool:
@@ -214,7 +215,7 @@ def is_check_cell(cell) -> bool:
         return False
     if TAG_HIDDEN in cell_tags(cell):
         return True
-    src = _DEF_CHECK.sub("", _source(cell))
+    src = _DEF_CHECK.sub("", cell_source(cell))
     return bool(_CHECK_CALL.search(src))
 
 
@@ -354,7 +355,7 @@ def make_student_notebook(nb, *, source_name: str = "notebook", generated_from: 
     for index, cell in enumerate(nb.cells):
         tags = cell_tags(cell)
         if TAG_HIDDEN in tags or TAG_SOLUTION_ONLY in tags:
-            if TAG_HIDDEN in tags and has_solution_markers(_source(cell)):
+            if TAG_HIDDEN in tags and has_solution_markers(cell_source(cell)):
                 raise SolutionMarkerError(
                     f"{_cell_where(source_name, index, cell)}: a hidden check cell cannot contain a solution region"
                 )
@@ -370,12 +371,12 @@ def make_student_notebook(nb, *, source_name: str = "notebook", generated_from: 
                 meta.pop("tags", None)
         if new.get("cell_type") == "code":
             where = _cell_where(source_name, index, cell)
-            if is_check_cell(cell) and has_solution_markers(_source(cell)):
+            if is_check_cell(cell) and has_solution_markers(cell_source(cell)):
                 raise SolutionMarkerError(
                     f"{where}: a check cell (it calls grading.check) cannot contain a solution region; "
                     "put the check in a cell of its own"
                 )
-            new["source"] = strip_solutions(_source(cell), where)
+            new["source"] = strip_solutions(cell_source(cell), where)
             new["outputs"] = []
             new["execution_count"] = None
         cells.append(new)

@@ -81,11 +81,11 @@ from typing import Iterator
 
 import nbformat
 
-from .checks import _fmt_num
+from .checks import format_number
 from .generate import (
     TAG_HIDDEN,
     TAG_SOLUTION_ONLY,
-    _source,
+    cell_source,
     cell_tags,
     find_checks,
     has_solution_markers,
@@ -135,8 +135,8 @@ class ScoreRow:
             self.student,
             self.notebook,
             self.exercise,
-            _fmt_num(self.points),
-            _fmt_num(self.max_points),
+            format_number(self.points),
+            format_number(self.max_points),
             str(bool(self.passed)),
             self.message,
         ]
@@ -202,7 +202,7 @@ def build_grading_notebook(submission, source) -> tuple[nbformat.NotebookNode, G
     for index, cell in enumerate(source.cells):
         if TAG_SOLUTION_ONLY in cell_tags(cell) or not is_check_cell(cell):
             continue
-        src = _source(cell)
+        src = cell_source(cell)
         if has_solution_markers(src):
             raise ValueError(
                 f"cell {index + 1} (id {cell.get('id')!r}) of the source is a check cell with a solution region"
@@ -239,9 +239,7 @@ def build_grading_notebook(submission, source) -> tuple[nbformat.NotebookNode, G
 
 def _kernel_env() -> dict[str, str]:
     env = os.environ.copy()
-    import deadtime
-
-    root = str(Path(deadtime.__file__).resolve().parent.parent)
+    root = str(Path(__file__).resolve().parents[2])        # the folder that holds the deadtime package
     parts = [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
     if root not in parts:
         env["PYTHONPATH"] = os.pathsep.join([root, *parts])
@@ -250,7 +248,7 @@ def _kernel_env() -> dict[str, str]:
 
 
 def _first_line(cell) -> str:
-    for line in _source(cell).split("\n"):
+    for line in cell_source(cell).split("\n"):
         if line.strip():
             return line.strip()[:60]
     return ""
@@ -275,7 +273,7 @@ def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str) -> str 
     except CellTimeoutError:
         started = [c for c in nb.cells if c.get("cell_type") == "code" and c.get("execution_count")]
         which = f" (the cell starting with {_first_line(started[-1])!r})" if started else ""
-        return f"timed out: a cell ran longer than the {_fmt_num(timeout)} s limit{which}"
+        return f"timed out: a cell ran longer than the {format_number(timeout)} s limit{which}"
     except DeadKernelError:
         return "the kernel died (out of memory, or the notebook ended the Python process?)"
     except Exception as exc:  # noqa: BLE001 - one broken notebook must not stop the grading
@@ -392,7 +390,7 @@ def grade_notebook(
     static_max = 0.0
     for cell in source.cells:
         if is_check_cell(cell) and TAG_SOLUTION_ONLY not in cell_tags(cell):
-            static_max += sum(p for _, p in find_checks(_source(cell))[0])
+            static_max += sum(p for _, p in find_checks(cell_source(cell))[0])
     try:
         submission = nbformat.read(os.fspath(path), as_version=4)
     except Exception as exc:  # noqa: BLE001 - invalid JSON, not a notebook...
@@ -476,10 +474,10 @@ def _print_summary(rows: list[ScoreRow]) -> None:
     for student, nbs in students.items():
         got = sum(r.points for r in nbs)
         of = sum(r.max_points for r in nbs)
-        print(f"{student}: {_fmt_num(got)}/{_fmt_num(of)} points")
+        print(f"{student}: {format_number(got)}/{format_number(of)} points")
         for r in nbs:
             extra = "" if r.passed else f" ({r.message})"
-            print(f"  {r.notebook}: {_fmt_num(r.points)}/{_fmt_num(r.max_points)} points{extra}")
+            print(f"  {r.notebook}: {format_number(r.points)}/{format_number(r.max_points)} points{extra}")
 
 
 def grade_submissions(
