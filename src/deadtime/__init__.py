@@ -23,7 +23,9 @@ The control signal governor
     :class:`CSG`, :func:`csg_constants`, :func:`pid_from_gpc` (:class:`GPCPID`,
     :class:`GPCPIDController`)
 Simulation
-    :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`
+    :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`, and the
+    closed-loop figures :func:`time_axes`, :func:`plot_run`, :func:`plot_runs`,
+    :func:`label_time_axes`, :func:`shade_active`
 Indices
     :func:`performance_index` (J), :func:`margins` (Ms, DM, PM, wc),
     :func:`robustness_index` (RI), :func:`uncertainty_bound`, :func:`plot_robustness`
@@ -41,7 +43,7 @@ from .mapping import ConstraintMapping
 from .csg import CSG, csg_constants
 from .pid_gpc import GPCPID, GPCPIDController, pid_from_gpc
 from .signals import Signal, step
-from .simulate import SimResult, plot_run, plot_runs, shade_active, simulate, time_axes
+from .simulate import SimResult, label_time_axes, plot_run, plot_runs, shade_active, simulate, time_axes
 from .indices import (
     Margins,
     loop_response,
@@ -65,6 +67,7 @@ __all__ = [
     "ConstraintMapping", "output_bounds", "control_interval",
     "CSG", "csg_constants", "GPCPID", "GPCPIDController", "pid_from_gpc",
     "Signal", "step", "Limits", "SimResult", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs",
+    "label_time_axes",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",
 ]
