@@ -24,8 +24,9 @@ source's check cells back before executing a submission.
 The notebook-side API (``check``, ``expect_*``, ``summary``, ``results``,
 ``reset``) is imported eagerly and needs only numpy; the instructor
 functions (``make_student_notebook``, ``generate_student_versions``,
-``grade_submissions``) are imported on first use (they need nbformat and
-nbclient).
+``grade_submissions``, and also ``strip_solutions``, ``grade_notebook`` and
+``SolutionMarkerError``) are imported on first use (they need nbformat and
+nbclient).  Each function's docstring has a runnable example.
 """
 
 from __future__ import annotations

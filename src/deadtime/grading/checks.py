@@ -110,7 +110,12 @@ def format_number(x: Any) -> str:
 class CheckResult:
     """Outcome of one :func:`check`.
 
-    Attributes
+    A frozen dataclass: :func:`check` creates one per call, records it in the
+    registry (see :func:`results`) and returns it.  Each parameter below is
+    also a read-only attribute of the same name.  The grader receives the
+    results as :meth:`to_dict` dicts.
+
+    Parameters
     ----------
     exercise : str
         The name given to :func:`check` (e.g. ``"ex1-phase"``).
@@ -120,8 +125,21 @@ class CheckResult:
         The ``points`` argument of :func:`check`.
     passed : bool
         Whether the test returned without raising.
-    message : str
-        Empty when passed, otherwise why it failed (including the hint).
+    message : str, optional
+        Empty when passed (the default), otherwise why it failed (including
+        the hint).
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import CheckResult
+    >>> ok = CheckResult("ex1-phase", 2, 2, True)
+    >>> ok.line()
+    '[ex1-phase] passed: 2/2 points'
+    >>> bad = CheckResult("ex2", 0, 1.5, False, "`r` is still None: replace None with your answer")
+    >>> print(bad)
+    [ex2] 0/1.5 points: `r` is still None: replace None with your answer
+    >>> bad.to_dict()["max_points"]
+    1.5
     """
 
     exercise: str
@@ -131,13 +149,33 @@ class CheckResult:
     message: str = ""
 
     def line(self) -> str:
-        """The line printed by :func:`check`, e.g. ``[ex1] passed: 2/2 points``."""
+        """The line printed by :func:`check`, e.g. ``[ex1] passed: 2/2 points``.
+
+        A failed check gives ``[ex1] 0/2 points: <message>``.  Points are
+        written as ``2`` or ``0.5`` (no trailing ``.0``).  ``str(result)``
+        is the same line.
+
+        Returns
+        -------
+        str
+            One line, without a newline at the end.
+        """
         if self.passed:
             return f"[{self.exercise}] passed: {format_number(self.points)}/{format_number(self.max_points)} points"
         return f"[{self.exercise}] {format_number(self.points)}/{format_number(self.max_points)} points: {self.message}"
 
     def to_dict(self) -> dict:
-        """A JSON-serialisable dict with the five fields."""
+        """A JSON-serialisable dict with the five fields.
+
+        This is what the grading notebook prints (as JSON) for the grader to
+        read back.
+
+        Returns
+        -------
+        dict
+            ``{"exercise": ..., "points": ..., "max_points": ...,
+            "passed": ..., "message": ...}``.
+        """
         return dataclasses.asdict(self)
 
     def __str__(self) -> str:
@@ -159,13 +197,54 @@ def _record(result: CheckResult) -> None:
 
 
 def results() -> list[CheckResult]:
-    """All recorded results, in the order in which the exercises were first checked."""
+    """All recorded results, in the order in which the exercises were first checked.
+
+    Re-running a check with the same exercise name replaces its result but
+    keeps its position.  The grader reads this list at the end of the
+    executed notebook.
+
+    Returns
+    -------
+    list of CheckResult
+        A copy: changing the list does not change the registry.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import check, reset, results
+    >>> reset()
+    >>> _ = check("ex1", 1, test=lambda: 1 / 0)
+    [ex1] 0/1 points: raised ZeroDivisionError: division by zero
+    >>> _ = check("ex2", 1, test=lambda: None)
+    [ex2] passed: 1/1 points
+    >>> _ = check("ex1", 1, test=lambda: None)   # fixed: replaces the first result
+    [ex1] passed: 1/1 points
+    >>> [(r.exercise, r.passed) for r in results()]
+    [('ex1', True), ('ex2', True)]
+    >>> reset()
+    """
     with _registry_lock:
         return list(_registry.values())
 
 
 def reset() -> None:
-    """Forget all recorded results."""
+    """Forget all recorded results.
+
+    Results are kept in one process-wide registry, so a notebook run twice
+    in the same kernel, or tests calling :func:`check`, should start (and
+    end) with ``reset()``.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import check, reset, results
+    >>> reset()
+    >>> _ = check("ex1", 1, test=lambda: None)
+    [ex1] passed: 1/1 points
+    >>> len(results())
+    1
+    >>> reset()
+    >>> results()
+    []
+    """
     with _registry_lock:
         _registry.clear()
 
@@ -174,7 +253,22 @@ def summary() -> None:
     """Print ``Total: X/Y points`` and one line per check that did not pass.
 
     The lines for failed checks are the same as the ones :func:`check`
-    printed, indented by two spaces.
+    printed, indented by two spaces.  The totals are over all results
+    recorded so far (see :func:`results`); this is only feedback for the
+    student, the grader recomputes the points from the source notebook.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import check, expect_close, reset, summary
+    >>> reset()
+    >>> _ = check("ex1-phase", 2, test=lambda: expect_close(57.3, 57.2958, rtol=1e-3))
+    [ex1-phase] passed: 2/2 points
+    >>> _ = check("ex2-gain", 3, test=lambda: expect_close(None, 0.5, name="K"), hint="K = y_inf / u")
+    [ex2-gain] 0/3 points: `K` is still None: replace None with your answer Hint: K = y_inf / u
+    >>> summary()
+    Total: 2/5 points
+      [ex2-gain] 0/3 points: `K` is still None: replace None with your answer Hint: K = y_inf / u
+    >>> reset()
     """
     res = results()
     got = sum(r.points for r in res)
@@ -285,6 +379,15 @@ def check(
 ) -> CheckResult:
     """Run ``test()`` and award ``points`` for exercise ``exercise`` if it does not raise.
 
+    Prints exactly one line, ``[ex] passed: 2/2 points`` or
+    ``[ex] 0/2 points: <message>[ Hint: <hint>]``.  Never raises, except
+    ``KeyboardInterrupt``.  An ``AssertionError`` gives its own text as the
+    message; any other exception (also one from the student's code, e.g. a
+    ``NameError`` for a variable not defined yet) gives
+    ``raised <Type>: <message>``; a test running longer than ``timeout``
+    gives ``timed out after <timeout> s (...)``.  All or nothing: there is
+    no partial credit inside one check.
+
     Parameters
     ----------
     exercise : str
@@ -304,11 +407,36 @@ def check(
     Returns
     -------
     CheckResult
-        Also recorded in the registry (see :func:`results`).
+        Also recorded in the registry (see :func:`results`).  In Jupyter it
+        displays as nothing, so a check may be the last line of a cell.
 
-    Prints exactly one line, ``[ex] passed: 2/2 points`` or
-    ``[ex] 0/2 points: <message>[ Hint: <hint>]``.  Never raises, except
-    ``KeyboardInterrupt``.
+    See Also
+    --------
+    expect_close, expect_array, expect_type : tests with messages for students.
+    summary : print the total.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import check, expect_close, reset
+    >>> reset()
+    >>> phase_lag = 57.2958
+    >>> r = check("ex1-phase", points=2,
+    ...           test=lambda: expect_close(phase_lag, 57.2958, rtol=1e-3, name="phase_lag"))
+    [ex1-phase] passed: 2/2 points
+    >>> r.passed, r.points
+    (True, 2)
+
+    An error in the student's code is reported, not raised:
+
+    >>> r = check("ex2-function", 3, test=lambda: my_function(1.0), hint="define my_function first")
+    [ex2-function] 0/3 points: raised NameError: name 'my_function' is not defined Hint: define my_function first
+
+    A test that takes too long is abandoned after ``timeout`` seconds:
+
+    >>> import time
+    >>> r = check("ex3-loop", 1, test=lambda: time.sleep(10), timeout=0.1)
+    [ex3-loop] 0/1 points: timed out after 0.1 s (an infinite loop, or a simulation that is too long?)
+    >>> reset()
     """
     exercise = str(exercise)
     try:
@@ -427,7 +555,9 @@ def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
 
     Close means ``|value - expected| <= atol + rtol * |expected|`` (as
     :func:`numpy.isclose`).  If ``expected`` is an array (not a scalar), this
-    is :func:`expect_array`.  Returns ``value``.
+    is :func:`expect_array`.  Returns ``value``.  A 0-d array or numpy scalar
+    counts as a number; a complex ``value`` is accepted only if ``expected``
+    is complex.  ``nan`` is close only to ``nan``.
 
     Messages (``AssertionError``)::
 
@@ -436,6 +566,52 @@ def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
         `phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %)
         `offset` = 0.0012 but the expected value is about 0 (absolute error 0.0012)
         `phase_lag` is nan (not a number) but the expected value is about 57.3
+
+    Parameters
+    ----------
+    value : number
+        The student's answer.
+    expected : number or array_like
+        The reference value (an array switches to :func:`expect_array`).
+    rtol : float, optional
+        Relative tolerance, default ``1e-6``.
+    atol : float, optional
+        Absolute tolerance, default 0; needed when ``expected`` is 0, where
+        the relative tolerance allows nothing.
+    name : str, optional
+        How ``value`` is called in the messages (the student's variable or
+        call, e.g. ``"phase_lag"`` or ``"gain(2.0)"``).  Default ``"value"``.
+        A name ending in ``)`` is taken as a call: ``None`` then means the
+        function body is still missing.
+
+    Returns
+    -------
+    object
+        ``value``, unchanged.
+
+    Raises
+    ------
+    AssertionError
+        With one of the messages above, when ``value`` is not close enough
+        or not a number.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import expect_close
+    >>> expect_close(57.3, 57.2958, rtol=1e-3, name="phase_lag")
+    57.3
+    >>> expect_close(12.3, 57.2958, rtol=1e-3, name="phase_lag")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %)
+    >>> expect_close(0.0012, 0.0, atol=1e-3, name="offset")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `offset` = 0.0012 but the expected value is about 0 (absolute error 0.0012)
+    >>> expect_close(None, 2.0, name="gain(1.0)")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `gain(1.0)` returned None: write the function's body (it still returns None)
     """
     if np.ndim(expected) != 0:
         return expect_array(value, expected, rtol=rtol, atol=atol, name=name)
@@ -508,6 +684,41 @@ def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value")
         `r` is still None: replace None with your answer
         `r` should be a number, got str
         `P` should be a numpy array or a list, got tuple
+
+    Parameters
+    ----------
+    value : object
+        The student's answer.
+    types : type or tuple of type
+        The accepted type(s), as for :func:`isinstance` (with the rules for
+        numbers above).
+    name : str, optional
+        How ``value`` is called in the messages.  Default ``"value"``.
+
+    Returns
+    -------
+    object
+        ``value``, unchanged.
+
+    Raises
+    ------
+    AssertionError
+        With one of the messages above, when ``value`` has none of the types.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from deadtime.grading.checks import expect_type
+    >>> expect_type(2, float, name="r")          # an int is a fine number
+    2
+    >>> expect_type("2.0", float, name="r")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `r` should be a number, got str
+    >>> expect_type((1, 2), (np.ndarray, list), name="P")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `P` should be a numpy array or a list, got tuple
     """
     tup = types if isinstance(types, tuple) else (types,)
     if any(_matches_type(value, t) for t in tup):
@@ -527,7 +738,10 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
     """Assert that ``value`` is an array (or list...) of the expected shape, close to ``expected``.
 
     Elementwise closeness as :func:`numpy.isclose` (NaN equals NaN).
-    Returns ``value``.
+    Returns ``value``.  Anything :func:`numpy.asarray` turns into an array of
+    numbers (list, tuple, ndarray) is accepted.  A shape mismatch says
+    whether the array looks transposed, or has the right number of elements
+    in the wrong shape.
 
     Messages::
 
@@ -535,6 +749,49 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
         `y` should be an array of numbers, got str
         `y` should have shape (5,), got shape (4,)
         `y` differs from the expected values at 2 of 5 positions; first at index [3]: 1.5 instead of about 2
+
+    Parameters
+    ----------
+    value : array_like
+        The student's answer.
+    expected : array_like
+        The reference values; ``value`` must have exactly its shape.
+    rtol : float, optional
+        Relative tolerance per element, default ``1e-6``.
+    atol : float, optional
+        Absolute tolerance per element, default 0 (set it when some expected
+        values are 0).
+    name : str, optional
+        How ``value`` is called in the messages.  Default ``"value"``.
+
+    Returns
+    -------
+    object
+        ``value``, unchanged.
+
+    Raises
+    ------
+    AssertionError
+        With one of the messages above, when the shape or some values are
+        wrong, or ``value`` is not an array of numbers.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import expect_array
+    >>> expect_array([0.0, 1.0, 2.0], [0, 1, 2], name="y")
+    [0.0, 1.0, 2.0]
+    >>> expect_array([0.0, 1.0, 2.0, 3.0], [0, 1, 2], name="y")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `y` should have shape (3,), got shape (4,)
+    >>> expect_array([[1, 2, 3]], [[1], [2], [3]], name="G")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `G` should have shape (3, 1), got shape (1, 3) (transposed?)
+    >>> expect_array([0.0, 1.0, 2.0, 1.5, 9.0], [0, 1, 2, 2, 4], name="y")
+    Traceback (most recent call last):
+        ...
+    AssertionError: `y` differs from the expected values at 2 of 5 positions; first at index [3]: 1.5 instead of about 2
     """
     if value is None:
         raise _still_none(name)

@@ -23,7 +23,27 @@ __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``deadtime-exercises``."""
+    """The argparse parser of ``deadtime-exercises``.
+
+    Two sub-commands, ``generate`` and ``grade``; the chosen one is
+    ``args.command``.  The defaults are the course's layout, relative to the
+    current directory (``exercises/solutions``, ``exercises``,
+    ``scores.csv``).  ``deadtime-exercises COMMAND --help`` shows the options.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+
+    Examples
+    --------
+    >>> from deadtime.grading.cli import build_parser
+    >>> args = build_parser().parse_args(["grade", "submissions", "--timeout", "60"])
+    >>> args.command, args.submissions, args.solutions, args.out, args.timeout
+    ('grade', 'submissions', 'exercises/solutions', 'scores.csv', 60.0)
+    >>> args = build_parser().parse_args(["generate", "--check", "01_phase"])
+    >>> args.command, args.names, args.check, args.force
+    ('generate', ['01_phase'], True, False)
+    """
     parser = argparse.ArgumentParser(
         prog="deadtime-exercises",
         description="Generate the student versions of the deadtime exercises and grade submissions.",
@@ -77,7 +97,61 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``deadtime-exercises`` with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    """Run ``deadtime-exercises`` with ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    ``generate`` calls
+    :func:`~deadtime.grading.generate.generate_student_versions`, ``grade``
+    calls :func:`~deadtime.grading.grade.grade_submissions`.  Exit codes: 0
+    success; 1 ``generate`` reported a problem (or found no source) or
+    ``grade`` could not start; a usage error makes argparse exit with code 2
+    (``SystemExit``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command-line arguments, without the program name; default None,
+        ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code.
+
+    Examples
+    --------
+    Generate the student version of a one-cell exercise, then check it is
+    up to date, as CI does:
+
+    >>> import os, tempfile
+    >>> import nbformat
+    >>> from nbformat.v4 import new_code_cell, new_notebook
+    >>> from deadtime.grading.cli import main
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> solutions = os.path.join(tmp.name, "solutions")
+    >>> os.mkdir(solutions)
+    >>> nbformat.write(new_notebook(cells=[new_code_cell("x = 1")]), os.path.join(solutions, "01_x.ipynb"))
+    >>> main(["generate", "--solutions", solutions, "--out", tmp.name])  # doctest: +ELLIPSIS
+    created .../01_x.ipynb
+    0
+    >>> main(["generate", "--check", "--solutions", solutions, "--out", tmp.name])  # doctest: +ELLIPSIS
+    ok .../01_x.ipynb
+    0
+    >>> tmp.cleanup()
+
+    Grading starts a Jupyter kernel per notebook, so this one is not run as
+    a test:
+
+    >>> main(["grade", "submissions", "--out", "scores.csv"])  # doctest: +SKIP
+    alice: 5/5 points
+      01_phase.ipynb: 5/5 points
+    wrote scores.csv (3 rows)
+    0
+
+    A missing folder is exit code 1 (the error goes to stderr):
+
+    >>> main(["grade", "no-such-folder"])
+    1
+    """
     args = build_parser().parse_args(argv)
     if args.command == "generate":
         from .generate import generate_student_versions

@@ -144,7 +144,31 @@ _DEF_CHECK = re.compile(r"\bdef\s+check\s*\(")
 
 
 class SolutionMarkerError(ValueError):
-    """Unbalanced or malformed ``### BEGIN/END SOLUTION`` / ``### STUB:`` markers."""
+    """Unbalanced or malformed ``### BEGIN/END SOLUTION`` / ``### STUB:`` markers.
+
+    Raised by :func:`strip_solutions` and :func:`make_student_notebook`;
+    :func:`generate_student_versions` catches it and reports the notebook as
+    ``error``.  The message names the notebook, the cell (1-based number and
+    id) and the line, so the instructor can fix the source.  A subclass of
+    :class:`ValueError`.
+
+    Parameters
+    ----------
+    *args : object
+        As for :class:`ValueError`: normally one string, the message.
+    **kwargs
+        None accepted: the signature is the one inherited from
+        :class:`ValueError`, which rejects keyword arguments.
+
+    Examples
+    --------
+    >>> from deadtime.grading.generate import SolutionMarkerError, strip_solutions
+    >>> try:
+    ...     strip_solutions("### END SOLUTION", where="01_x.ipynb, cell 2")
+    ... except SolutionMarkerError as exc:
+    ...     print(exc)
+    01_x.ipynb, cell 2, line 1: '### END SOLUTION' without a matching '### BEGIN SOLUTION'
+    """
 
 
 # --------------------------------------------------------------------------
@@ -159,7 +183,28 @@ def cell_source(cell) -> str:
 
 
 def cell_tags(cell) -> list[str]:
-    """The cell's metadata tags (a list, possibly empty)."""
+    """The cell's metadata tags (a list, possibly empty).
+
+    Parameters
+    ----------
+    cell : dict or nbformat.NotebookNode
+        A notebook cell; a missing ``metadata`` or ``tags`` (or ``None``)
+        counts as no tags.
+
+    Returns
+    -------
+    list of str
+        A new list: changing it does not change the cell.
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_code_cell
+    >>> from deadtime.grading.generate import cell_tags
+    >>> cell_tags(new_code_cell("x = 1", metadata={"tags": ["hidden"]}))
+    ['hidden']
+    >>> cell_tags({"cell_type": "code", "source": ""})
+    []
+    """
     return list(cell.get("metadata", {}).get("tags", []) or [])
 
 
@@ -168,7 +213,37 @@ def read_notebook(path: str | os.PathLike) -> nbformat.NotebookNode:
 
     Cells without an id (notebooks older than 4.5) get deterministic ids
     ``cell-<index>`` (never random ones), so that reading the same source
-    twice gives the same ids.
+    twice gives the same ids.  The student version and the grader both read
+    the sources with this function, so they agree on the ids of the check
+    cells.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.ipynb`` file.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The notebook, ``nbformat`` 4 and ``nbformat_minor`` at least 5.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import nbformat
+    >>> from nbformat.v4 import new_code_cell, new_notebook
+    >>> from deadtime.grading.generate import read_notebook
+    >>> old = new_notebook(cells=[new_code_cell("x = 1"), new_code_cell("y = 2")])
+    >>> old.nbformat_minor = 4                     # saved before cell ids existed
+    >>> for cell in old.cells:
+    ...     del cell["id"]
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "01_x.ipynb")
+    >>> nbformat.write(old, path)
+    >>> nb = read_notebook(path)
+    >>> [cell.id for cell in nb.cells], nb.nbformat_minor
+    (['cell-0', 'cell-1'], 5)
+    >>> tmp.cleanup()
     """
     nb = nbformat.read(os.fspath(path), as_version=4)
     md = nb.setdefault("metadata", nbformat.NotebookNode())
@@ -196,21 +271,101 @@ def _sha(obj) -> str:
 
 
 def source_sha256(nb) -> str:
-    """sha256 (hex) of the JSON list of the notebook's cell sources (``["src1", "src2", ...]``)."""
+    """sha256 (hex) of the JSON list of the notebook's cell sources (``["src1", "src2", ...]``).
+
+    Stored as ``source_sha256`` in the metadata of the student version, so
+    that ``generate --check`` can tell when a source changed after its
+    student version was generated.  Cell types, outputs, metadata and ids do
+    not count.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The (source) notebook.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+
+    Examples
+    --------
+    >>> import hashlib, json
+    >>> from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+    >>> from deadtime.grading.generate import source_sha256
+    >>> nb = new_notebook(cells=[new_markdown_cell("# Ex. 1"), new_code_cell("x = 1")])
+    >>> data = json.dumps(["# Ex. 1", "x = 1"], separators=(",", ":")).encode()
+    >>> source_sha256(nb) == hashlib.sha256(data).hexdigest()
+    True
+    """
     return _sha([cell_source(c) for c in nb.cells])
 
 
 def content_sha256(nb) -> str:
-    """sha256 (hex) of the JSON list ``[[cell_type, source], ...]`` of the notebook's cells.
+    r"""sha256 (hex) of the JSON list ``[[cell_type, source], ...]`` of the notebook's cells.
 
     Outputs, metadata and ids do not count: running a student notebook does
-    not make it "modified", editing a cell does.
+    not make it "modified", editing a cell does.  Stored as
+    ``student_sha256`` in the metadata of the student version;
+    :func:`generate_student_versions` compares it with the hash of the
+    current file before overwriting it.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The notebook.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_code_cell, new_notebook, new_output
+    >>> from deadtime.grading.generate import content_sha256
+    >>> nb = new_notebook(cells=[new_code_cell("x = 1")])
+    >>> before = content_sha256(nb)
+    >>> nb.cells[0].outputs.append(new_output("stream", text="1\n"))    # running it
+    >>> content_sha256(nb) == before
+    True
+    >>> nb.cells[0].source = "x = 2"                                    # editing it
+    >>> content_sha256(nb) == before
+    False
     """
     return _sha([[c.get("cell_type", ""), cell_source(c)] for c in nb.cells])
 
 
 def is_check_cell(cell) -> bool:
-    """True for a code cell tagged ``hidden`` or whose source calls ``grading.check(`` (or a bare ``check(``)."""
+    """True for a code cell tagged ``hidden`` or whose source calls ``grading.check(`` (or a bare ``check(``).
+
+    Check cells are the ones the grader takes from the source notebook (a
+    student's edits to them do not count); they must not contain solution
+    regions.  The test is textual: ``def check(`` does not count, and
+    ``x.check(`` for another ``x`` does not either.
+
+    Parameters
+    ----------
+    cell : dict or nbformat.NotebookNode
+        A notebook cell; markdown and raw cells are never check cells.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_code_cell, new_markdown_cell
+    >>> from deadtime.grading.generate import is_check_cell
+    >>> is_check_cell(new_code_cell('grading.check("ex1", 2, test=_t)'))
+    True
+    >>> is_check_cell(new_code_cell("assert x > 0", metadata={"tags": ["hidden"]}))
+    True
+    >>> is_check_cell(new_code_cell("result = model.check(data)"))
+    False
+    >>> is_check_cell(new_markdown_cell("Run `grading.check(...)` below."))
+    False
+    """
     if cell.get("cell_type") != "code":
         return False
     if TAG_HIDDEN in cell_tags(cell):
@@ -229,12 +384,35 @@ def _python_only(src: str) -> str:
 
 
 def find_checks(source: str) -> tuple[list[tuple[str, float]], bool]:
-    """Statically find the ``check(...)`` calls in a cell's source.
+    r"""Statically find the ``check(...)`` calls in a cell's source.
 
     Returns ``(checks, complete)``: ``checks`` lists ``(exercise, points)``
     for every call whose exercise name and points are literals; ``complete``
     is False if some call could not be resolved that way (name built at run
-    time, loop...) or the source does not parse.
+    time, loop...) or the source does not parse.  The grader takes the points
+    from here, not from what the executed notebook reports.  IPython-only
+    lines (``%magic``, ``!shell``) are ignored.
+
+    Parameters
+    ----------
+    source : str
+        The source of one (check) cell.
+
+    Returns
+    -------
+    checks : list of (str, int or float)
+        ``(exercise, points)`` of the literal calls, points as ``int`` when
+        whole.
+    complete : bool
+        True if every ``check(...)`` call was understood.
+
+    Examples
+    --------
+    >>> from deadtime.grading.generate import find_checks
+    >>> find_checks('grading.check("ex1-phase", 2, test=_t)\ncheck("ex2", points=0.5, test=_u)')
+    ([('ex1-phase', 2), ('ex2', 0.5)], True)
+    >>> find_checks('for i in range(3):\n    grading.check(f"ex3-{i}", 1, test=_t)')
+    ([], False)
     """
     try:
         tree = ast.parse(_python_only(source))
@@ -275,10 +453,58 @@ def find_checks(source: str) -> tuple[list[tuple[str, float]], bool]:
 
 
 def strip_solutions(source: str, where: str = "cell") -> str:
-    """Replace the solution regions of one cell's source and activate its STUB lines.
+    r"""Replace the solution regions of one cell's source and activate its STUB lines.
 
     ``where`` names the cell in error messages (``"01_x.ipynb, cell 3 (id 'abc')"``).
     Raises :class:`SolutionMarkerError` for unbalanced markers.
+
+    Each ``### BEGIN SOLUTION`` ... ``### END SOLUTION`` region (markers
+    included) becomes ``# YOUR CODE HERE`` at the indentation of its BEGIN
+    line, followed by the ``### STUB: <code>`` lines right after it, made
+    active, or by ``pass`` when there are none.  Other lines are kept.
+
+    Parameters
+    ----------
+    source : str
+        The source of one code cell of the solution notebook.
+    where : str, optional
+        Names the cell in error messages; default ``"cell"``.
+
+    Returns
+    -------
+    str
+        The source of the student's cell.
+
+    Raises
+    ------
+    SolutionMarkerError
+        For nested, unterminated or unmatched markers, a STUB line inside a
+        region, or a line still mentioning ``BEGIN SOLUTION`` /
+        ``END SOLUTION`` after stripping (a malformed marker).
+
+    Examples
+    --------
+    >>> from deadtime.grading.generate import strip_solutions
+    >>> source = '''def delay_phase(w, L):
+    ...     ### BEGIN SOLUTION
+    ...     return w * L
+    ...     ### END SOLUTION
+    ...     ### STUB: return None'''
+    >>> print(strip_solutions(source))
+    def delay_phase(w, L):
+        # YOUR CODE HERE
+        return None
+
+    Without STUB lines, ``pass`` keeps the cell valid Python:
+
+    >>> print(strip_solutions("for k in range(3):\n    ### BEGIN SOLUTION\n    y[k] = k\n    ### END SOLUTION"))
+    for k in range(3):
+        # YOUR CODE HERE
+        pass
+    >>> strip_solutions("### BEGIN SOLUTION\nx = 1", where="01_x.ipynb, cell 3")
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.generate.SolutionMarkerError: 01_x.ipynb, cell 3, line 1: '### BEGIN SOLUTION' without a matching '### END SOLUTION'
     """
     lines = source.split("\n")
     out: list[str] = []
@@ -334,7 +560,28 @@ def strip_solutions(source: str, where: str = "cell") -> str:
 
 
 def has_solution_markers(source: str) -> bool:
-    """True if ``source`` contains a ``### BEGIN SOLUTION`` or ``### END SOLUTION`` line."""
+    r"""True if ``source`` contains a ``### BEGIN SOLUTION`` or ``### END SOLUTION`` line.
+
+    Only whole marker lines count (any indentation); the words inside a
+    comment or a string do not.
+
+    Parameters
+    ----------
+    source : str
+        The source of one cell.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from deadtime.grading.generate import has_solution_markers
+    >>> has_solution_markers("x = 1\n    ### BEGIN SOLUTION\n    x = 2\n    ### END SOLUTION")
+    True
+    >>> has_solution_markers("print('see the BEGIN SOLUTION marker')")
+    False
+    """
     return any(_BEGIN.match(line) or _END.match(line) for line in source.split("\n"))
 
 
@@ -344,11 +591,59 @@ def _cell_where(source_name: str, index: int, cell) -> str:
 
 
 def make_student_notebook(nb, *, source_name: str = "notebook", generated_from: str | None = None):
-    """Return the student version of the solution notebook ``nb`` (which is not modified).
+    r"""Return the student version of the solution notebook ``nb`` (which is not modified).
 
     ``source_name`` is used in error messages; ``generated_from`` (default:
     ``"solutions/<source_name's file name>"``) is recorded in the metadata.
     See the module docstring for what is changed.
+
+    In short: cells tagged ``hidden`` or ``solution-only`` are left out, the
+    solution regions of the code cells are replaced (:func:`strip_solutions`),
+    outputs and execution counts are cleared, the ``nbval-check-output`` tag
+    is removed, cell ids are kept, and the metadata gets a ``"deadtime"``
+    entry (``generated_from``, ``source_sha256``, ``student_sha256``).
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The solution notebook (e.g. from :func:`read_notebook`).
+    source_name : str, optional, keyword-only
+        Names the notebook in error messages; default ``"notebook"``.
+    generated_from : str, optional, keyword-only
+        Path of the source relative to the student version, recorded in the
+        metadata; default ``"solutions/" + <file name of source_name>``.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        A new notebook (nbformat 4.5 or later); ``nb`` is not modified.
+
+    Raises
+    ------
+    SolutionMarkerError
+        For malformed markers, and for a check cell (or hidden cell) that
+        contains a solution region.
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+    >>> from deadtime.grading.generate import make_student_notebook
+    >>> source = new_notebook(cells=[
+    ...     new_markdown_cell("Compute the phase lag (degrees) of a 1 s delay at 1 rad/s."),
+    ...     new_code_cell("### BEGIN SOLUTION\nphase_lag = 57.2958\n### END SOLUTION\n### STUB: phase_lag = None"),
+    ...     new_code_cell('grading.check("ex1", 2, test=lambda: grading.expect_close(phase_lag, 57.2958))'),
+    ...     new_code_cell('grading.check("ex1-hidden", 1, test=_t)', metadata={"tags": ["hidden"]}),
+    ... ])
+    >>> student = make_student_notebook(source, source_name="exercises/solutions/01_phase.ipynb")
+    >>> len(student.cells)                    # the hidden check is left out
+    3
+    >>> print(student.cells[1].source)
+    # YOUR CODE HERE
+    phase_lag = None
+    >>> student.metadata["deadtime"]["generated_from"]
+    'solutions/01_phase.ipynb'
+    >>> [cell.id for cell in student.cells] == [cell.id for cell in source.cells[:3]]
+    True
     """
     student = copy.deepcopy(nb)
     cells = []
@@ -405,6 +700,37 @@ class GenerateResult:
     ``status`` is one of ``created``, ``updated``, ``unchanged``,
     ``overwritten``, ``skipped``, ``error`` and, with ``check=True``, ``ok``,
     ``missing``, ``out-of-date``, ``modified``.
+
+    Parameters
+    ----------
+    name : str
+        The exercise, the file stem (``"01_phase"``).
+    source : str
+        Path of the solution notebook.
+    target : str
+        Path of the student version.
+    status : str
+        One of the statuses above.
+    message : str, optional
+        Details shown after the path (``"not generated yet"``...); default
+        empty.
+
+    Attributes
+    ----------
+    problem : bool
+        True for the statuses that make the command fail (exit code 1):
+        ``error``, ``missing``, ``out-of-date``, ``modified``.
+
+    Examples
+    --------
+    >>> from deadtime.grading.generate import GenerateResult
+    >>> r = GenerateResult("01_phase", "exercises/solutions/01_phase.ipynb", "exercises/01_phase.ipynb", "created")
+    >>> r.line(), r.problem
+    ('created exercises/01_phase.ipynb', False)
+    >>> r = GenerateResult("01_phase", "exercises/solutions/01_phase.ipynb", "exercises/01_phase.ipynb",
+    ...                    "missing", "not generated yet")
+    >>> r.line(), r.problem
+    ('missing exercises/01_phase.ipynb: not generated yet', True)
     """
 
     name: str
@@ -419,6 +745,17 @@ class GenerateResult:
         return self.status in {"error", "missing", "out-of-date", "modified"}
 
     def line(self) -> str:
+        """The line printed for this notebook, e.g. ``created exercises/01_x.ipynb``.
+
+        ``<status> <path>[: <message>]``; the path is the target, except for
+        ``error`` (the source is at fault), and ``overwritten`` is written
+        ``overwrote``.
+
+        Returns
+        -------
+        str
+            One line, without a newline at the end.
+        """
         path = self.source if self.status == "error" else self.target
         verb = "overwrote" if self.status == "overwritten" else self.status
         return f"{verb} {path}" + (f": {self.message}" if self.message else "")
@@ -453,7 +790,7 @@ def generate_student_versions(
     check: bool = False,
     verbose: bool = True,
 ) -> list[GenerateResult]:
-    """(Re)generate ``out/<name>.ipynb`` from ``solutions/<name>.ipynb``.
+    r"""(Re)generate ``out/<name>.ipynb`` from ``solutions/<name>.ipynb``.
 
     Parameters
     ----------
@@ -473,6 +810,43 @@ def generate_student_versions(
     -------
     list of GenerateResult
         The command fails (exit code 1) if any has ``.problem``.
+
+    Notes
+    -----
+    A source that cannot be converted (missing, unreadable, malformed
+    markers) gives an ``error`` result and the other notebooks are still
+    processed.  A target that was edited after it was generated is
+    ``skipped`` (not overwritten) unless ``force``.
+
+    Examples
+    --------
+    Generate, regenerate, then protect a student's edit:
+
+    >>> import os, tempfile
+    >>> import nbformat
+    >>> from nbformat.v4 import new_code_cell, new_notebook
+    >>> from deadtime.grading.generate import generate_student_versions
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> solutions, out = os.path.join(tmp.name, "solutions"), tmp.name
+    >>> os.mkdir(solutions)
+    >>> source = new_notebook(cells=[new_code_cell("### BEGIN SOLUTION\nK = 2.0\n### END SOLUTION")])
+    >>> nbformat.write(source, os.path.join(solutions, "01_gain.ipynb"))
+    >>> def statuses(**kwargs):
+    ...     return [(r.name, r.status) for r in generate_student_versions(solutions, out, verbose=False, **kwargs)]
+    >>> statuses()
+    [('01_gain', 'created')]
+    >>> statuses()
+    [('01_gain', 'unchanged')]
+    >>> student = nbformat.read(os.path.join(out, "01_gain.ipynb"), as_version=4)
+    >>> student.cells[0].source = "K = 2.0"                   # a student works in it
+    >>> nbformat.write(student, os.path.join(out, "01_gain.ipynb"))
+    >>> statuses()
+    [('01_gain', 'skipped')]
+    >>> statuses(check=True)
+    [('01_gain', 'modified')]
+    >>> statuses(force=True)
+    [('01_gain', 'overwritten')]
+    >>> tmp.cleanup()
     """
     solutions = Path(solutions)
     out = Path(out)

@@ -120,7 +120,37 @@ _RESULTS_SOURCE = (
 
 @dataclasses.dataclass
 class ScoreRow:
-    """One row of the scores CSV."""
+    """One row of the scores CSV.
+
+    A notebook gives one row per check of its source and a last row with
+    exercise ``TOTAL`` (the sums, and a summary or the reason of a failure
+    as message).  The fields are the columns :data:`CSV_COLUMNS`, in order.
+
+    Parameters
+    ----------
+    student : str
+        The student's folder name (or the file stem of a top-level notebook).
+    notebook : str
+        Path of the notebook relative to the student's folder (POSIX).
+    exercise : str
+        The check's exercise name, or ``"TOTAL"``.
+    points : int or float
+        Points obtained.
+    max_points : int or float
+        Points available (from the source notebook).
+    passed : bool
+        Whether the check passed (for ``TOTAL``: all of them did).
+    message : str, optional
+        Why the check failed, or the summary of a ``TOTAL`` row; default
+        empty.
+
+    Examples
+    --------
+    >>> from deadtime.grading.grade import ScoreRow
+    >>> row = ScoreRow("alice", "01_phase.ipynb", "ex1-phase", 2, 2, True)
+    >>> row.as_csv()
+    ['alice', '01_phase.ipynb', 'ex1-phase', '2', '2', 'True', '']
+    """
 
     student: str
     notebook: str
@@ -131,6 +161,16 @@ class ScoreRow:
     message: str = ""
 
     def as_csv(self) -> list[str]:
+        """The row as the strings written to the CSV, in the order of :data:`CSV_COLUMNS`.
+
+        Points are written as ``2`` or ``0.5``, ``passed`` as ``True`` or
+        ``False``.
+
+        Returns
+        -------
+        list of str
+            Seven strings.
+        """
         return [
             self.student,
             self.notebook,
@@ -150,6 +190,31 @@ class GradingPlan:
     False if some check call could not be read statically (then results for
     other names are accepted too); ``cell_of`` maps exercise name -> id of
     the cell (in the grading notebook) that runs it.
+
+    Parameters
+    ----------
+    expected : dict of str to int or float
+        Exercise name -> points, in the order of the source.  These points
+        are authoritative, whatever the executed notebook reports.
+    complete : bool
+        False if some ``check(...)`` call of the source could not be read
+        statically; results for names not in ``expected`` are then accepted
+        with their reported points, otherwise they are ignored.
+    cell_of : dict of str to str
+        Exercise name -> id of the cell of the grading notebook that runs the
+        check (to report the error of a check that did not run).
+
+    Attributes
+    ----------
+    max_points : int or float
+        The sum of ``expected``'s points.
+
+    Examples
+    --------
+    >>> from deadtime.grading.grade import GradingPlan
+    >>> plan = GradingPlan({"ex1": 2, "ex2": 0.5}, True, {"ex1": "c3", "ex2": "c5"})
+    >>> plan.max_points
+    2.5
     """
 
     expected: dict[str, float]
@@ -158,6 +223,7 @@ class GradingPlan:
 
     @property
     def max_points(self) -> float:
+        """Points available in the notebook: the sum of ``expected``'s points."""
         return sum(self.expected.values())
 
 
@@ -176,9 +242,58 @@ def _fresh_copy(cell):
 
 
 def build_grading_notebook(submission, source) -> tuple[nbformat.NotebookNode, GradingPlan]:
-    """Return the notebook to execute for ``submission`` (not modified) and the :class:`GradingPlan`.
+    r"""Return the notebook to execute for ``submission`` (not modified) and the :class:`GradingPlan`.
 
     Raises ValueError if a check cell of the source contains a solution region.
+
+    The grading notebook is the submission with its outputs cleared, a first
+    cell ``from deadtime import grading``, every visible check cell replaced
+    by the source's version (matched by cell id; those the student deleted
+    are appended), the hidden check cells appended, and a last cell printing
+    ``__DEADTIME_RESULTS__ <json>``.  Cells tagged ``solution-only`` are
+    never used.
+
+    Parameters
+    ----------
+    submission : nbformat.NotebookNode
+        The student's notebook.
+    source : nbformat.NotebookNode
+        The solution notebook it was generated from (read with
+        :func:`deadtime.grading.generate.read_notebook`, so the cell ids
+        agree).
+
+    Returns
+    -------
+    notebook : nbformat.NotebookNode
+        The notebook to execute.
+    plan : GradingPlan
+        The source's exercise names and points.
+
+    Raises
+    ------
+    ValueError
+        If a check cell of the source contains a solution region.
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_code_cell, new_notebook
+    >>> from deadtime.grading.generate import make_student_notebook
+    >>> from deadtime.grading.grade import build_grading_notebook
+    >>> source = new_notebook(cells=[
+    ...     new_code_cell("### BEGIN SOLUTION\nK = 2.0\n### END SOLUTION\n### STUB: K = None", id="answer"),
+    ...     new_code_cell('grading.check("ex1", 2, test=lambda: grading.expect_close(K, 2.0))', id="check"),
+    ...     new_code_cell('grading.check("ex1-hidden", 1, test=lambda: None)', id="hidden",
+    ...                   metadata={"tags": ["hidden"]}),
+    ... ])
+    >>> submission = make_student_notebook(source)
+    >>> submission.cells[1].source = 'grading.check("ex1", 100, test=lambda: None)'   # tampering
+    >>> nb, plan = build_grading_notebook(submission, source)
+    >>> [cell.id for cell in nb.cells]
+    ['deadtime-grader-setup', 'answer', 'check', 'hidden', 'deadtime-grader-results']
+    >>> nb.cells[2].source == source.cells[1].source        # the source's check is back
+    True
+    >>> plan.expected, plan.complete, plan.max_points
+    ({'ex1': 2, 'ex1-hidden': 1}, True, 3)
     """
     nb = copy.deepcopy(submission)
     for cell in nb.cells:
@@ -375,6 +490,61 @@ def grade_notebook(
     (default: nothing but the notebook itself is copied); the kernel runs in
     the copy of the notebook's folder.  ``executed_path``: where to save the
     executed grading notebook (optional).
+
+    The notebook from :func:`build_grading_notebook` is executed with
+    nbclient (errors in cells do not stop the execution) and the results it
+    prints are turned into rows, with the points of the source.  Nothing
+    raises: a notebook that cannot be read or executed (invalid JSON, dead
+    kernel, a cell over ``timeout``...) gives a single ``TOTAL`` row with 0
+    points and the reason as message.  The submission is never modified.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The submitted notebook.
+    source_path : str or os.PathLike
+        Its solution notebook (with the visible and hidden checks).
+    student : str, keyword-only
+        Student name written in the rows.
+    notebook : str, optional, keyword-only
+        Notebook name written in the rows; default: the file name of
+        ``path``.
+    base_dir : str or os.PathLike, optional, keyword-only
+        The student's folder, copied whole to a temporary directory (so
+        that data files next to the notebook are found); it must contain
+        ``path``.  Default None: only the notebook is copied.
+    timeout : float or None, optional, keyword-only
+        Time limit per cell, in seconds (None or 0: no limit).  Default 120.
+    kernel_name : str, optional, keyword-only
+        Jupyter kernel to run; default ``"python3"``.
+    executed_path : str or os.PathLike, optional, keyword-only
+        Where to save the executed grading notebook (to look at a surprising
+        score); default None, not saved.
+
+    Returns
+    -------
+    list of ScoreRow
+        One row per check of the source (in its order; checks added by the
+        student are ignored), then the ``TOTAL`` row.
+
+    Examples
+    --------
+    Grading starts a Jupyter kernel, so this example is not run as a test:
+
+    >>> rows = grade_notebook("submissions/alice/01_phase.ipynb",   # doctest: +SKIP
+    ...                       "exercises/solutions/01_phase.ipynb",
+    ...                       student="alice", base_dir="submissions/alice")
+    >>> [(r.exercise, r.points, r.max_points) for r in rows]        # doctest: +SKIP
+    [('ex1-phase', 2, 2), ('ex2-function', 0, 3), ('TOTAL', 2, 5)]
+
+    A problem before execution is a ``TOTAL`` row, not an exception:
+
+    >>> from deadtime.grading.grade import grade_notebook
+    >>> rows = grade_notebook("alice/01_phase.ipynb", "no-such-source.ipynb", student="alice")
+    >>> [(r.student, r.notebook, r.exercise, r.points, r.passed) for r in rows]
+    [('alice', '01_phase.ipynb', 'TOTAL', 0, False)]
+    >>> rows[0].message.startswith("cannot read the source no-such-source.ipynb")
+    True
     """
     path = Path(path)
     notebook = notebook or path.name
@@ -440,6 +610,42 @@ def find_submissions(root: str | os.PathLike) -> Iterator[tuple[str, str, Path, 
 
     ``notebook`` is the path relative to the student's folder (POSIX);
     ``base_dir`` is the student's folder, or None for a top-level notebook.
+
+    Every sub-folder of ``root`` is a student, whose notebooks are searched
+    recursively; a notebook directly in ``root`` is graded with its file
+    stem as student name.  Dot-folders (``.ipynb_checkpoints``...) and
+    ``__MACOSX`` are ignored.  The order is sorted, so it is reproducible.
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The submissions folder.
+
+    Yields
+    ------
+    student : str
+        The student's folder name, or the stem of a top-level notebook.
+    notebook : str
+        The notebook's path relative to the student's folder.
+    path : pathlib.Path
+        The notebook file.
+    base_dir : pathlib.Path or None
+        The student's folder, or None for a top-level notebook.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> from deadtime.grading.grade import find_submissions
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> root = Path(tmp.name)
+    >>> for name in ["alice/01_phase.ipynb", "alice/part2/02_pi.ipynb",
+    ...              "alice/.ipynb_checkpoints/01_phase-checkpoint.ipynb", "bob.ipynb"]:
+    ...     (root / name).parent.mkdir(parents=True, exist_ok=True)
+    ...     _ = (root / name).write_text("{}")
+    >>> [(student, notebook, base is None) for student, notebook, _, base in find_submissions(root)]
+    [('alice', '01_phase.ipynb', False), ('alice', 'part2/02_pi.ipynb', False), ('bob', 'bob.ipynb', True)]
+    >>> tmp.cleanup()
     """
     root = Path(root)
     for entry in sorted(root.iterdir()):
@@ -456,7 +662,35 @@ def find_submissions(root: str | os.PathLike) -> Iterator[tuple[str, str, Path, 
 
 
 def write_csv(rows: list[ScoreRow], out: str | os.PathLike) -> None:
-    """Write ``rows`` to ``out`` with the header :data:`CSV_COLUMNS`."""
+    """Write ``rows`` to ``out`` with the header :data:`CSV_COLUMNS`.
+
+    The file is UTF-8, written with :mod:`csv` (messages with commas or
+    quotes are quoted); a missing parent folder is created.  An existing
+    file is overwritten.
+
+    Parameters
+    ----------
+    rows : list of ScoreRow
+        The rows, in the order to write them (see :meth:`ScoreRow.as_csv`).
+    out : str or os.PathLike
+        The CSV file.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from deadtime.grading.grade import ScoreRow, write_csv
+    >>> rows = [ScoreRow("bob", "01_phase.ipynb", "ex1-phase", 0, 2, False, "`phase_lag` is still None"),
+    ...         ScoreRow("bob", "01_phase.ipynb", "TOTAL", 0, 2, False, "0 of 1 checks passed")]
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "grades", "scores.csv")
+    >>> write_csv(rows, path)
+    >>> with open(path, encoding="utf-8") as fh:
+    ...     print(fh.read(), end="")
+    student,notebook,exercise,points,max_points,passed,message
+    bob,01_phase.ipynb,ex1-phase,0,2,False,`phase_lag` is still None
+    bob,01_phase.ipynb,TOTAL,0,2,False,0 of 1 checks passed
+    >>> tmp.cleanup()
+    """
     out = Path(out)
     if out.parent != Path("."):
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -495,6 +729,63 @@ def grade_submissions(
     ``timeout`` is the limit per cell, in seconds.  ``executed``: a folder
     where the executed notebooks are saved as ``<student>/<notebook>``.
     See the module docstring for the details.
+
+    The notebooks are found with :func:`find_submissions` and graded one by
+    one with :func:`grade_notebook`, each against the source of the same
+    file name in ``solutions``; a notebook with an unknown name gets a
+    ``TOTAL`` row with 0/0 points.  Rows are sorted by student, then
+    notebook.
+
+    Parameters
+    ----------
+    submissions : str or os.PathLike
+        Folder with one sub-folder per student.
+    solutions : str or os.PathLike, optional
+        Folder of the source notebooks; default ``"exercises/solutions"``.
+    out : str or os.PathLike or None, optional
+        CSV file to write (see :func:`write_csv`); default ``"scores.csv"``;
+        None writes nothing.
+    timeout : float or None, optional, keyword-only
+        Time limit per cell, in seconds; default 120.
+    kernel_name : str, optional, keyword-only
+        Jupyter kernel to run; default ``"python3"``.
+    executed : str or os.PathLike, optional, keyword-only
+        Folder where the executed notebooks are saved; default None, not
+        saved.
+    verbose : bool, optional, keyword-only
+        Print progress (stderr) and a summary per student (stdout); default
+        True.
+
+    Returns
+    -------
+    list of ScoreRow
+        All rows, as written to ``out``.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``submissions`` is not a folder or ``solutions`` holds no
+        ``*.ipynb``.
+
+    Examples
+    --------
+    Grading starts one Jupyter kernel per notebook, so this example is not
+    run as a test:
+
+    >>> rows = grade_submissions("submissions", "exercises/solutions", "scores.csv")  # doctest: +SKIP
+    alice: 5/5 points
+      01_phase.ipynb: 5/5 points
+    bob: 0/5 points
+      01_phase.ipynb: 0/5 points (0 of 2 checks passed)
+    wrote scores.csv (6 rows)
+
+    A missing folder is reported before anything is executed:
+
+    >>> from deadtime.grading.grade import grade_submissions
+    >>> grade_submissions("no-such-folder")
+    Traceback (most recent call last):
+        ...
+    FileNotFoundError: no submissions folder no-such-folder
     """
     submissions, solutions = Path(submissions), Path(solutions)
     if not submissions.is_dir():
