@@ -57,7 +57,38 @@ _TOL = 1e-12
 
 
 def check_scheme(scheme, allow_bc=True):
-    """Validate an anti-windup name; returns it (``None`` or one of "IA", "BC", "ER", "RG")."""
+    """Validate the name of an anti-windup scheme of section 2.3 and return it in capitals.
+
+    Parameters
+    ----------
+    scheme : None or str
+        ``None`` (no anti-windup) or one of "IA" (incremental algorithm,
+        eqs. 2.49-2.51), "BC" (back-calculation, eqs. 2.52-2.58), "ER"
+        (error recalculation, eqs. 2.59-2.64) or "RG" (reference governor,
+        eqs. 2.70-2.74), in any case.
+    allow_bc : bool, optional
+        Whether "BC" is accepted (default True). Back-calculation needs the
+        parallel PID form, so controllers other than PIDs pass False.
+
+    Returns
+    -------
+    None or str
+        ``None`` or the upper-case name.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, or "BC" with ``allow_bc=False``.
+
+    Examples
+    --------
+    >>> check_scheme("er"), check_scheme(None)
+    ('ER', None)
+    >>> check_scheme("BC", allow_bc=False)            # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    ValueError: antiwindup='BC' (back-calculation, eqs. 2.52-2.58) needs the parallel PID form...
+    """
     if scheme is None:
         return None
     if not isinstance(scheme, str) or scheme.upper() not in SCHEMES[1:]:
@@ -95,6 +126,37 @@ class AntiWindupLaw:
     as if nothing saturated; :meth:`correct` then rewrites the newest entries
     when the applied control differs (a law whose ``correct`` is never
     called is simply the linear controller).
+
+    Examples
+    --------
+    The PI ``(0.6 - 0.5 z^-1)/(1 - z^-1)`` (``b_c0 = 0.6``) wants 0.6; the
+    actuator applies 0.5. Error recalculation stores
+    ``e*(k) = e(k) + (u_r(k) - u(k))/b_c0`` (eq. 2.62), so the next control
+    starts from the applied 0.5 instead of the wanted 0.6:
+
+    >>> law = AntiWindupLaw([0.6, -0.5], [1.0, -1.0], "ER")
+    >>> law.compute(1.0)
+    0.6
+    >>> round(law.correct(0.5), 6)              # e*(k) - e(k) = -0.1/0.6
+    -0.166667
+    >>> round(law.compute(1.0), 6)              # 0.6 - 0.5 e*(k-1) + u_r(k-1)
+    0.683333
+
+    Windup in numbers: ten samples of error 1 against an actuator limited to
+    ``[0, 1]``, then the error turns to -0.5. Without anti-windup the law's
+    memory has wound up to ``u = 1.5`` and its control is still 0.7; IA and
+    ER continue from the applied 1 (they differ in the past error they keep:
+    IA the real one, ER the recalculated ``e*``):
+
+    >>> for scheme in (None, "IA", "ER"):
+    ...     law = AntiWindupLaw([0.6, -0.5], [1.0, -1.0], scheme)
+    ...     for e in [1.0] * 10 + [-0.5]:
+    ...         u = law.compute(e)
+    ...         _ = law.correct(min(max(u, 0.0), 1.0))    # the actuator clips to [0, 1]
+    ...     print(scheme, f"{u:.4f}")
+    None 0.7000
+    IA 0.2000
+    ER 0.4991
     """
 
     __slots__ = ("b", "a", "scheme", "_e", "_u", "_de", "_du", "_e_prev", "_u_prev", "_last",
@@ -132,6 +194,7 @@ class AntiWindupLaw:
         return self.b[0]
 
     def reset(self):
+        """Back to rest: all stored errors, controls and increments are zero."""
         q, s = len(self.b) - 1, len(self.a) - 1
         self._e = [0.0] * (q + 1)      # e(k) ... e(k-q)   (index 0 is the newest, filled by compute)
         self._u = [0.0] * (s + 1)      # u(k) ... u(k-s)
@@ -142,7 +205,18 @@ class AntiWindupLaw:
         self._last = None
 
     def compute(self, e):
-        """Control ``u(k)`` for the error ``e(k)``; the sample is stored as unsaturated."""
+        """Control ``u(k)`` of eq. 2.59 (IA: eqs. 2.49-2.50) for the error ``e(k)``; the sample is stored as unsaturated.
+
+        Parameters
+        ----------
+        e : float
+            Error ``e(k)`` (for a 2DOF controller, ``F r(k) - y(k)``).
+
+        Returns
+        -------
+        float
+            The law's control ``u(k)``, before any limit.
+        """
         b, a = self.b, self.a
         e = float(e)
         if self.scheme == "IA":
@@ -171,7 +245,26 @@ class AntiWindupLaw:
         return u
 
     def correct(self, u_applied):
-        """The actuator applied ``u_applied``: rewrite this sample per the scheme; returns ``e*(k) - e(k)``."""
+        """Rewrite this sample's memories per the scheme, the actuator having applied ``u_applied``.
+
+        Nothing changes when ``u_applied`` equals the computed ``u(k)``
+        (bumpless), when the scheme is None, or when :meth:`compute` has not
+        been called since the last correction. Otherwise IA stores the
+        increment ``u_r(k) - u(k-1)`` (eq. 2.51); ER and RG store
+        ``u_r(k)`` and the error ``e*(k)`` that would have produced it
+        (eq. 2.64, Algorithm 2 lines 11-13).
+
+        Parameters
+        ----------
+        u_applied : float
+            The control ``u_r(k)`` the actuator really applied.
+
+        Returns
+        -------
+        float
+            ``e*(k) - e(k) = (u_r(k) - u(k))/b_c0`` for ER and RG (what the
+            reference governor adds to the reference, eq. 2.71); 0.0 otherwise.
+        """
         if self._last is None or self.scheme is None:
             return 0.0
         e, u, u_prev = self._last
@@ -209,6 +302,26 @@ class ReferenceFilter:
 
     :meth:`compute` returns ``r_f(k)``; :meth:`correct` replaces the stored
     reference by ``r*(k) = r(k) + shift/f_0`` so that ``r_f(k)`` moves by ``shift``.
+
+    Parameters
+    ----------
+    num, den : sequences of float
+        ``F = num/den`` in ascending powers of ``z^-1``; ``den`` is
+        normalised so that its first coefficient is 1. The reference governor
+        needs ``f_0 = num[0] != 0``.
+
+    Examples
+    --------
+    With ``F = 0.5/(1 - 0.5 z^-1)`` a unit reference gives ``r_f = 0.5``; to
+    lower that by 0.1 the governor must store ``r* = 1 - 0.1/0.5 = 0.8``:
+
+    >>> f = ReferenceFilter([0.5], [1.0, -0.5])
+    >>> f.compute(1.0)
+    0.5
+    >>> round(f.correct(-0.1), 6)
+    0.8
+    >>> round(f.compute(1.0), 6)                # 0.5 * 1 + 0.5 * (0.5 - 0.1)
+    0.7
     """
 
     __slots__ = ("b", "a", "_r", "_rf")
@@ -222,10 +335,22 @@ class ReferenceFilter:
         return self.b[0]
 
     def reset(self):
+        """Back to rest: zero past references and filter outputs."""
         self._r = [0.0] * len(self.b)
         self._rf = [0.0] * len(self.a)
 
     def compute(self, r):
+        """The filtered reference ``r_f(k) = F(z^-1) r(k)``.
+
+        Parameters
+        ----------
+        r : float
+            Reference ``r(k)`` entering the filter.
+
+        Returns
+        -------
+        float
+        """
         b, a = self.b, self.a
         _push(self._r, float(r))
         rf = 0.0
@@ -237,7 +362,18 @@ class ReferenceFilter:
         return rf
 
     def correct(self, shift):
-        """Move this sample's output by ``shift`` (the reference becomes ``r + shift/f_0``); returns ``r*(k)``."""
+        """Move this sample's output by ``shift``: the stored reference becomes ``r*(k) = r(k) + shift/f_0``.
+
+        Parameters
+        ----------
+        shift : float
+            Change of ``r_f(k)`` (0 leaves the filter as it is).
+
+        Returns
+        -------
+        float
+            The stored reference ``r*(k)``.
+        """
         if shift:
             self._r[0] += shift / self.b[0]
             self._rf[0] += shift
@@ -269,6 +405,43 @@ class BackCalculationPID:
     ``u_r(k)`` and the two implementations would differ. A common choice is
     Åström and Hägglund's ``sqrt(T_i T_d)`` of the series PID, which is what
     :meth:`deadtime.SeriesPID.controller` uses by default.
+
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain.
+    Ki : float
+        Integral gain (1/s; non-zero: back-calculation acts on the integral part).
+    Kd : float
+        Derivative gain (seconds; 0 gives a PI). It may be negative when the
+        "derivative" part is a lag (see :meth:`deadtime.SeriesPID.parallel`).
+    Tf : float
+        Time constant of the derivative filter (seconds; eq. 2.52's
+        ``alpha``). ``>= 0``, and ``> 0`` when ``Kd != 0``; with
+        ``method="backward"`` also ``-Ts/2 < Tf < 0`` (a discrete PID from a
+        GPC can have a negative one, eq. 5.48).
+    Ts : float
+        Sampling period (seconds, > 0).
+    Tt : float
+        Tracking time (seconds, ``>= Ts``): the integral part recovers
+        ``Ts/Tt`` of the saturation error per sample.
+    method : {"tustin", "backward"}, optional
+        Discretization of the parts (default "tustin"; see above).
+
+    Examples
+    --------
+    A PI with ``Kp = 0.5``, ``Ki = 1`` s^-1, ``Ts = 0.1`` s, ``Tt = 0.5`` s,
+    by backward differences: the error 1 gives ``0.5 + 0.1 = 0.6``; the
+    actuator applies 0.4, so the integral part loses ``(0.1/0.5) 0.2 = 0.04``
+    (eq. 2.57):
+
+    >>> law = BackCalculationPID(0.5, 1.0, 0.0, 0.0, Ts=0.1, Tt=0.5, method="backward")
+    >>> law.compute(1.0)
+    0.6
+    >>> law.correct(0.4)
+    0.0
+    >>> round(law.u_i, 6), round(law.compute(1.0), 6)
+    (0.06, 0.66)
     """
 
     scheme = "BC"
@@ -297,13 +470,25 @@ class BackCalculationPID:
         self.reset()
 
     def reset(self):
+        """Back to rest: zero integral and derivative parts and past error."""
         self.u_i = 0.0
         self.u_d = 0.0
         self._e_prev = 0.0
         self._u = None
 
     def compute(self, e):
-        """Control ``u(k)`` for ``e(k)``; the parts are stored as unsaturated."""
+        """Control ``u(k) = u_p(k) + u_i(k) + u_d(k)`` (eq. 2.53) for ``e(k)``; the parts are stored as unsaturated.
+
+        Parameters
+        ----------
+        e : float
+            Error ``e(k)``.
+
+        Returns
+        -------
+        float
+            The law's control ``u(k)``, before any limit.
+        """
         e = float(e)
         Ts = self.Ts
         up = self.Kp * e                                                          # eq. 2.54
@@ -322,7 +507,19 @@ class BackCalculationPID:
         return u
 
     def correct(self, u_applied):
-        """Back-calculation: ``u_i(k) += (Ts/Tt)(u_r(k) - u(k))`` when they differ (eq. 2.57)."""
+        """Back-calculation: ``u_i(k) += (Ts/Tt)(u_r(k) - u(k))`` when they differ (eq. 2.57).
+
+        Parameters
+        ----------
+        u_applied : float
+            The control ``u_r(k)`` the actuator really applied.
+
+        Returns
+        -------
+        float
+            Always 0.0 (the error is not recalculated; the return value keeps
+            the interface of :meth:`AntiWindupLaw.correct`).
+        """
         u = self._u
         self._u = None
         if u is None:
@@ -333,7 +530,15 @@ class BackCalculationPID:
         return 0.0
 
     def polynomials(self):
-        """The linear law as (num, den) in powers of z^-1."""
+        """The linear law (no saturation) as ``(num, den)`` in ascending powers of ``z^-1``, ``den[0] = 1``.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            The product of the parts' denominators, not reduced: a PI
+            (``Kd = 0``) by Tustin's method keeps a cancelling pole-zero pair
+            at ``z = -1``.
+        """
         Ts, Kp, Ki, Kd, Tf = self.Ts, self.Kp, self.Ki, self.Kd, self.Tf
         P = np.polynomial.polynomial
         if self.method == "backward":
@@ -360,6 +565,36 @@ class ControlPath:
     ``active_limit`` (the limit the returned control sits on, or ""); after
     :meth:`update`: ``r_governed``, the reference the filter stored (the
     reference governor's ``r*(k)``, otherwise ``r(k)``).
+
+    Parameters
+    ----------
+    law : AntiWindupLaw or BackCalculationPID
+        The feedback law and its anti-windup scheme.
+    F : (num, den) or None, optional
+        Reference filter in ascending powers of ``z^-1`` (default: none,
+        ``F = 1``). The reference governor needs ``num[0] != 0``.
+    limits : Limits, optional
+        Limits the controller enforces itself (default: none).
+    mapping : object, optional
+        Constraint mapping for the output limits in ``limits`` (section
+        3.2.1), e.g. a :class:`deadtime.ConstraintMapping`.
+
+    Examples
+    --------
+    Reference governor (eqs. 2.70-2.74) behind ``F = 0.5/(1 - 0.5 z^-1)``:
+    the PI ``(0.6 - 0.5 z^-1)/(1 - z^-1)`` wants ``0.6 * 0.5 = 0.3`` for a
+    unit step, the limit is 0.2, so the governor stores the reference
+    ``r* = 2/3`` whose filtered value ``1/3`` gives exactly ``0.6/3 = 0.2``:
+
+    >>> import deadtime as dt
+    >>> law = AntiWindupLaw([0.6, -0.5], [1.0, -1.0], "RG")
+    >>> path = ControlPath(law, F=([0.5], [1.0, -0.5]), limits=dt.Limits(u=(0.0, 0.2)))
+    >>> u = path.compute(1.0, 0.0, 0.0)
+    >>> round(u, 6), round(path.u_unconstrained, 6), path.active_limit
+    (0.2, 0.3, 'u_max')
+    >>> path.update(u)
+    >>> round(path.r_governed, 6)
+    0.666667
     """
 
     def __init__(self, law, F=None, limits=None, mapping=None):
@@ -372,6 +607,7 @@ class ControlPath:
         self.reset()
 
     def reset(self):
+        """Back to rest: the law, the reference filter and the limiter are reset."""
         self.law.reset()
         if self.ref is not None:
             self.ref.reset()
@@ -381,7 +617,23 @@ class ControlPath:
         self.r_governed = 0.0
 
     def compute(self, r, y_fb, y):
-        """Control for reference ``r``, fed-back signal ``y_fb`` and measured output ``y`` (for mapping)."""
+        """Control ``u(k) = law(F r(k) - y_fb(k))``, clipped into the limits the controller knows.
+
+        Parameters
+        ----------
+        r : float
+            Reference ``r(k)``.
+        y_fb : float
+            The fed-back signal: the measured output for a plain controller,
+            the prediction ``y_p(k)`` for a Smith predictor.
+        y : float
+            Measured output ``y(k)`` (for the predictions of constraint mapping).
+
+        Returns
+        -------
+        float
+            The control to send (``u_unconstrained`` keeps the law's value).
+        """
         self.r_governed = float(r)
         rf = self.ref.compute(r) if self.ref is not None else float(r)
         u = self.law.compute(rf - y_fb)
@@ -390,6 +642,13 @@ class ControlPath:
         return u
 
     def update(self, u_applied):
+        """Tell the law and the limiter the applied control; the reference governor then corrects the filter.
+
+        Parameters
+        ----------
+        u_applied : float
+            The control ``u_r(k)`` the actuator really applied.
+        """
         corr = self.law.correct(u_applied)
         if corr and self.scheme == "RG":
             # the governor changes the reference entering F (eq. 2.71)

@@ -84,13 +84,50 @@ def _hessian(H):
 
 
 def csg_constants(H):
-    """The constants of eqs. 5.8, 5.31 and 5.34 for a 2x2 Hessian ``H``.
+    """The constants of the control signal governor (eqs. 5.8, 5.31 and 5.34) for a 2x2 Hessian ``H``.
 
-    Returns a dict with ``v1``, ``v2`` (first rows of ``V`` of eq. 5.8 for the
-    constraint rows ``i = 2``, ``a = [0, 1]``, and ``i = 6``, ``a = [1, 1]``),
-    ``gamma1``, ``gamma2`` (eq. 5.31), ``K_du = -gamma1`` and
-    ``K_u = -gamma2 - 1`` (eq. 5.34). A slope is infinite (and its gain
-    then too) when the corresponding direction is vertical.
+    ``v1`` and ``v2`` are the directions along which the unconstrained
+    optimum is projected onto an increment line (``Δu(k+1) = const``) and
+    onto a magnitude line (``Δu(k) + Δu(k+1) = const``); ``gamma1`` and
+    ``gamma2`` are the slopes of the lines ``l_2`` (Figs. 32-35), and the
+    gains ``K_du``, ``K_u`` turn a violation of ``Δu_UC(k+1)`` into the
+    correction of ``Δu(k)`` (eq. 5.32). They depend on ``H`` only, so they
+    are computed once, offline.
+
+    Parameters
+    ----------
+    H : array_like (2, 2)
+        Symmetric positive definite Hessian of the GPC's cost for ``Nu = 2``
+        (``GPC.H``, eq. 2.37); any positive multiple gives the same constants.
+
+    Returns
+    -------
+    dict
+        ``v1``, ``v2`` (first rows of ``V`` of eq. 5.8 for the constraint
+        rows ``i = 2``, ``a = [0, 1]``, and ``i = 6``, ``a = [1, 1]``),
+        ``gamma1``, ``gamma2`` (eq. 5.31), ``K_du = -gamma1`` and
+        ``K_u = -gamma2 - 1`` (eq. 5.34). A slope is infinite (and its gain
+        then too) when the corresponding direction is vertical.
+
+    Raises
+    ------
+    ValueError
+        If ``H`` is not 2x2, finite, symmetric and positive definite.
+
+    Examples
+    --------
+    The GPC of section 5.4 (``N = 10``, ``Nu = 2``, ``lambda = 0``) gives
+    ``v1 = [1, 0.819]``, ``v2 = [4.884, 3.884]`` (eq. 5.55) and
+    ``K_du = 1.221``, ``K_u = 0.2575`` (eq. 5.57). The slopes are negative;
+    eq. 5.56 prints them without their sign (see the errata page):
+
+    >>> import deadtime as dt
+    >>> g = dt.GPC(dt.DelayedTF([2.0], [1, 12, 24]), 10, Nu=2, lam=0.0, Ts=0.02)
+    >>> k = csg_constants(g.H)
+    >>> k["v1"].round(3).tolist(), k["v2"].round(3).tolist()
+    ([1.0, 0.819], [4.884, 3.884])
+    >>> print(f"{k['gamma1']:.4f} {k['gamma2']:.4f} {k['K_du']:.3f} {k['K_u']:.4f}")
+    -1.2210 -1.2575 1.221 0.2575
     """
     H = _hessian(H)
     Hi = np.linalg.inv(H)
@@ -140,6 +177,21 @@ class CSG:
         Gains of eq. 5.34 (``K_Δu`` and ``K_u``).
     gamma1, gamma2 : float
         Slopes of eq. 5.31.
+
+    Examples
+    --------
+    With ``H = [[2, 1], [1, 2]]`` and increments limited to ``±1``: if only
+    ``Δu_UC(k) = 2`` is too large, the move is that value clipped; if only
+    ``Δu_UC(k+1) = 2`` is, the optimum on the line ``Δu(k+1) = 1`` is
+    ``Δu(k) = 0.5 - (h12/h11)(1 - 2) = 1``, so the governor changes a first
+    move that was inside its limits (section 5.2.1):
+
+    >>> import deadtime as dt
+    >>> csg = dt.CSG([[2.0, 1.0], [1.0, 2.0]], du_limits=(-1.0, 1.0))
+    >>> csg.step(2.0, 0.0, 0.0), csg.step(0.5, 2.0, 0.0), csg.step(0.5, 0.5, 0.0)
+    (1.0, 1.0, 0.5)
+    >>> csg.K_du, csg.K_u
+    (2.0, -2.0)
     """
 
     def __init__(self, H, du_limits=None, u_limits=None, method="exact"):
@@ -171,7 +223,38 @@ class CSG:
 
     # ------------------------------------------------------------ one move
     def step(self, du_uc0, du_uc1, u_prev):  # replaced per instance by the chosen method
-        """Constrained ``Δu*(k)`` from the unconstrained ``(Δu_UC(k), Δu_UC(k+1))`` and ``u(k-1)``."""
+        """Constrained first move ``Δu*(k)`` from the unconstrained ``(Δu_UC(k), Δu_UC(k+1))`` and ``u(k-1)``.
+
+        With ``method="thesis"`` this is Algorithm 7 (eq. 5.35); with
+        ``"exact"``, the first move of the QP of eq. 2.44. Arguments are not
+        validated (see the class Notes).
+
+        Parameters
+        ----------
+        du_uc0 : float
+            ``Δu_UC(k)``, the unconstrained first increment (eq. 2.38 or 5.38).
+        du_uc1 : float
+            ``Δu_UC(k+1)``, the unconstrained second increment (eq. 5.49).
+        u_prev : float
+            ``u(k-1)``, the control applied at the previous sample; it must
+            lie inside ``u_limits``.
+
+        Returns
+        -------
+        float
+            ``Δu*(k)``; the control to apply is ``u_prev + Δu*(k)``.
+
+        Examples
+        --------
+        Magnitude limits ``[0, 1.5]`` at ``u(k-1) = 1``: the unconstrained
+        pair ``(0.5, 2)`` would take ``u(k+1)`` to 3.5; the constrained
+        optimum is ``(-0.5, 1)``:
+
+        >>> import deadtime as dt
+        >>> csg = dt.CSG([[2.0, 1.0], [1.0, 2.0]], du_limits=(-1.0, 1.0), u_limits=(0.0, 1.5))
+        >>> round(csg.step(0.5, 2.0, 1.0), 6)
+        -0.5
+        """
         raise NotImplementedError  # pragma: no cover
 
     def _make_step_exact(self):
@@ -306,7 +389,36 @@ class CSG:
 
     # ------------------------------------------------------------- arrays
     def batch(self, du_uc, u_prev):
-        """:meth:`step` for many instances at once: ``du_uc`` (n, 2), ``u_prev`` (n,) -> ``Δu*(k)`` (n,)."""
+        """:meth:`step` for many instances at once: ``du_uc`` (n, 2), ``u_prev`` (n,) -> ``Δu*(k)`` (n,).
+
+        Vectorised with numpy (in blocks that stay in the cache); the same
+        moves as :meth:`step`, but the arrays are validated.
+
+        Parameters
+        ----------
+        du_uc : array_like (n, 2)
+            Rows ``(Δu_UC(k), Δu_UC(k+1))``, finite.
+        u_prev : float or array_like (n,)
+            ``u(k-1)`` of each row (a scalar is broadcast), finite and inside
+            ``u_limits``.
+
+        Returns
+        -------
+        numpy.ndarray (n,)
+            The constrained first moves ``Δu*(k)``.
+
+        Raises
+        ------
+        ValueError
+            For a wrong shape, non-finite values or ``u_prev`` outside ``u_limits``.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> csg = dt.CSG([[2.0, 1.0], [1.0, 2.0]], du_limits=(-1.0, 1.0))
+        >>> csg.batch([[2.0, 0.0], [0.5, 2.0], [0.5, 0.5]], 0.0).tolist()
+        [1.0, 1.0, 0.5]
+        """
         du_uc = np.asarray(du_uc, dtype=float)
         u_prev = np.asarray(u_prev, dtype=float)
         if du_uc.ndim != 2 or du_uc.shape[1] != 2:

@@ -45,6 +45,19 @@ class SeriesPID:
         means no reference filter (``F = 1``).
 
     ``dt`` is 0 (a continuous controller), so ``margins(pid, plant)`` works.
+
+    Examples
+    --------
+    The same PID in parallel form (exact, eq. 2.52 before sampling): with
+    ``tau = alpha Td = 0.05`` s, ``Kp = kc (Ti + Td - tau)/Ti = 1.225`` and
+    ``Ki = kc/Ti = 0.5``. At high frequency the gain tends to ``kc/alpha = 10``:
+
+    >>> import deadtime as dt
+    >>> pid = dt.SeriesPID(kc=1.0, Ti=2.0, Td=0.5, alpha=0.1, Tr=1.0)
+    >>> {k: round(v, 6) for k, v in pid.parallel().items()}
+    {'Kp': 1.225, 'Ki': 0.5, 'Kd': 0.43875, 'Tf': 0.05}
+    >>> print(f"{abs(pid.freqresp(1e6)):.4f}")
+    10.0000
     """
 
     dt = 0.0
@@ -58,13 +71,42 @@ class SeriesPID:
 
     # ------------------------------------------------------------ responses
     def __call__(self, s):
-        """``C_PID(s)`` at complex ``s``."""
+        """``C_PID(s)`` of eq. 2.17 at complex ``s``.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Points of the complex plane (rad/s).
+
+        Returns
+        -------
+        numpy.ndarray of complex
+        """
         s = np.asarray(s, dtype=complex)
         return (self.kc * (1 + s * self.Ti) * (1 + s * self.Td)
                 / (s * self.Ti * (1 + s * self.alpha * self.Td)))
 
     def freqresp(self, w):
-        """``C_PID(jw)``, ``w`` in rad/s."""
+        """Frequency response ``C_PID(jw)`` of eq. 2.17.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies (rad/s, >= 0; 0 gives the integrator's infinity).
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            With the shape of ``w``.
+
+        Examples
+        --------
+        At ``w = 1`` rad/s, ``C(j) = (1 + 2j)(1 + 0.5j)/(2j (1 + 0.05j)) = 1.25/(1 + 0.05j)``:
+
+        >>> import deadtime as dt
+        >>> print(f"{complex(dt.SeriesPID(1.0, 2.0, 0.5, 0.1).freqresp(1.0)):.4f}")
+        1.2469-0.0623j
+        """
         return self(1j * np.asarray(w, dtype=float))
 
     def characteristic_frequencies(self):
@@ -73,7 +115,26 @@ class SeriesPID:
         return [1.0 / t for t in times if t > 0]
 
     def reference_filter(self, s):
-        """``F(s) = (1 + s Tr)/(1 + s Ti)`` (eq. 2.11) at complex ``s``; 1 without a reference filter."""
+        """``F(s) = (1 + s Tr)/(1 + s Ti)`` (eq. 2.11) at complex ``s``; 1 without a reference filter.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Points of the complex plane (rad/s); ``1j * w`` for a frequency response.
+
+        Returns
+        -------
+        complex or numpy.ndarray of complex
+
+        Examples
+        --------
+        Unit static gain; at high frequency ``Tr/Ti``:
+
+        >>> import deadtime as dt
+        >>> pid = dt.SeriesPID(kc=1.0, Ti=2.0, Td=0.5, alpha=0.1, Tr=1.0)
+        >>> print(f"{abs(pid.reference_filter(0.0)):.4f} {abs(pid.reference_filter(1e6j)):.4f}")
+        1.0000 0.5000
+        """
         return lead_lag(s, self.Tr, self.Ti)
 
     def tf(self):
@@ -123,6 +184,28 @@ class SeriesPID:
             Tracking time of back-calculation, ``>= Ts`` (default
             ``sqrt(Ti Td)`` of this series PID, or ``Ti`` for a PI, after
             Åström and Hägglund, and at least ``Ts``).
+
+        Returns
+        -------
+        PIDController
+
+        Raises
+        ------
+        ValueError
+            For an unknown scheme, ``Tt`` without ``antiwindup="BC"``, or
+            ``mapping=N`` on a PID that was not designed by :func:`pid_from_fsp`.
+
+        Examples
+        --------
+        Tustin's method maps ``z = inf`` to ``s = 2/Ts``, so the first control
+        of a unit step is ``C(2/Ts) F(2/Ts)``; for the PID of case study
+        3.1.2 at ``Ts = 0.1`` s that is ``0.2826 * 1.1338``:
+
+        >>> import deadtime as dt
+        >>> pid = dt.pid_from_fsp("exp(-2.7*s)/(0.62*s + 1)", T0=2.0)
+        >>> c = pid.controller(0.1)
+        >>> print(f"{c.compute(1.0, 0.0):.4f}")
+        0.3204
         """
         import control
 
@@ -152,6 +235,39 @@ class PIDController(LinearController):
     ``pid`` holds the continuous design; ``C`` and ``F`` the discrete blocks
     as python-control transfer functions in ``z``. With ``antiwindup="BC"``
     the law is a :class:`deadtime.antiwindup.BackCalculationPID` (``law``).
+    Usually built by :meth:`SeriesPID.controller` rather than directly.
+
+    Parameters
+    ----------
+    pid : SeriesPID
+        The continuous design (its parallel form feeds back-calculation).
+    C : control.TransferFunction (discrete) or (num, den) in powers of z^-1
+        The discretized PID.
+    Ts : float
+        Sampling period (seconds, > 0).
+    F : same types as ``C``, or None, optional
+        The discretized reference filter (default: none).
+    antiwindup : None, "IA", "BC", "ER" or "RG"
+        Anti-windup scheme (section 2.3); "BC" replaces the law by a
+        back-calculation PID in parallel form, discretized by Tustin.
+    limits : Limits, optional
+        Limits the controller enforces itself (see :class:`deadtime.LinearController`).
+    mapping : ConstraintMapping, optional
+        Constraint mapping (section 3.2.1) for the output limits.
+    Tt : float, optional
+        Tracking time of back-calculation (seconds, ``>= Ts``); default
+        ``max(sqrt(Ti Td), Ts)``, or ``max(Ti, Ts)`` for a PI.
+
+    Examples
+    --------
+    The PID of case study 3.1.2 with back-calculation: the default tracking
+    time is ``sqrt(Ti Td) = sqrt(1.758 * 1.35)``:
+
+    >>> import deadtime as dt
+    >>> pid = dt.pid_from_fsp("exp(-2.7*s)/(0.62*s + 1)", T0=2.0)
+    >>> c = pid.controller(0.1, antiwindup="BC")
+    >>> c, type(c.law).__name__, round(c.law.Tt, 4)
+    (PIDController(Ts=0.1, antiwindup='BC'), 'BackCalculationPID', 1.5406)
     """
 
     def __init__(self, pid, C, Ts, F=None, *, antiwindup=None, limits=None, mapping=None, Tt=None):
@@ -165,11 +281,6 @@ class PIDController(LinearController):
         super().__init__(C, Ts=Ts, F=F, antiwindup=antiwindup, limits=limits, mapping=mapping, law=law)
         self.C = C
         self.F = F
-
-    @property
-    def law(self):
-        """The running law (an AntiWindupLaw, or a BackCalculationPID with ``antiwindup="BC"``)."""
-        return self.path.law
 
 
 def pid_from_fsp(plant, T0, *, Tr=None):

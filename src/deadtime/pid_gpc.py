@@ -43,11 +43,20 @@ def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None):
     Nu : int
         Control horizon; must be 2 (the CSG solves the constrained problem for two moves).
     delta : float
-        Weight of the tracking errors (default 1).
+        Weight of the tracking errors (``> 0``; default 1).
+    Ts : float, optional
+        Sampling period (seconds, > 0); required for a continuous plant,
+        taken from a discrete model otherwise.
 
     Returns
     -------
     GPCPID
+
+    Raises
+    ------
+    ValueError
+        If ``Nu != 2``, the model has dead time (``d != 0``) or its order is
+        neither (1, 0) nor (2, 1).
 
     Examples
     --------
@@ -94,6 +103,30 @@ class GPCPID:
         CSG gains of eq. 5.34.
     C, F : (num, den) in powers of z^-1
         Feedback controller (eq. 5.41) and reference filter (eq. 5.40).
+
+    Parameters
+    ----------
+    gpc : GPC
+        An unconstrained GPC with ``Nu = 2`` on a first- or second-order
+        model without dead time (:func:`pid_from_gpc` checks this and is the
+        usual way to build the object).
+
+    Examples
+    --------
+    The DC motor of section 5.4: the controller and filter of eq. 5.54,
+    ``C = 4085 (1 - 1.256 z^-1 + 0.419 z^-2)/((1 - z^-1)(1 + 0.742 z^-1))``
+    and ``F = 0.1633/(1 - 1.256 z^-1 + 0.419 z^-2)``:
+
+    >>> import deadtime as dt
+    >>> d = dt.pid_from_gpc(dt.DelayedTF([2.0], [1, 12, 24]), N=10, lam=0.0, Ts=0.02)
+    >>> d.kind
+    'PID'
+    >>> num, den = d.C
+    >>> print(f"{num[0]:.1f}", (num / num[0]).round(3).tolist(), den.round(3).tolist())
+    4085.4 [1.0, -1.256, 0.419] [1.0, -0.258, -0.742]
+    >>> fnum, fden = d.F
+    >>> print(f"{fnum[0] / fden[0]:.4f}")
+    0.1633
     """
 
     def __init__(self, gpc):
@@ -159,6 +192,38 @@ class GPCPID:
             time ``Tt``); None: the linear 2DOF controller, which winds up.
         method : {"exact", "thesis"}
             The CSG's method (``handling="csg"`` only).
+        Tt : float
+            Tracking time of back-calculation (seconds, ``>= Ts``;
+            ``handling="bc"`` only); default 1 s, as in section 5.4.
+
+        Returns
+        -------
+        GPCPIDController or LinearController
+            A :class:`GPCPIDController` for "csg" and "clip", a
+            :class:`deadtime.LinearController` for "bc" and None (its
+            ``limits`` are those of the actuator in :func:`deadtime.simulate`).
+
+        Raises
+        ------
+        ValueError
+            For output limits or an unknown ``handling``.
+
+        Examples
+        --------
+        The four loops of Fig. 38 on a step of 0.5 (section 5.4 limits): the
+        peak of the output within 1 s.
+
+        >>> import deadtime as dt
+        >>> plant = dt.DelayedTF([2.0], [1, 12, 24])
+        >>> d = dt.pid_from_gpc(plant, N=10, lam=0.0, Ts=0.02)
+        >>> lim = dt.Limits(u=(0.0, 14.0), du=(-1.0, 1.0))
+        >>> for handling in ("csg", "clip", "bc", None):
+        ...     res = dt.simulate(plant, d.controller(lim, handling=handling), 1.0, r=0.5)
+        ...     print(handling, f"{res.y.max():.3f}")
+        csg 0.522
+        clip 0.616
+        bc 0.899
+        None 0.972
         """
         limits = Limits.coerce(limits)
         if limits.y is not None:
@@ -191,12 +256,56 @@ class GPCPIDController(DiscreteController):
     (eq. 5.38), the predictor ``Δu_UC(k+1)`` (eq. 5.49), and the governor
     the move ``Δu*(k)``; ``u(k) = u(k-1) + Δu*(k)``. The memories hold the
     *applied* increments, as the GPC's do.
+
+    After each :meth:`compute`: ``du_uc`` is the pair
+    ``(Δu_UC(k), Δu_UC(k+1))``, ``u_unconstrained = u(k-1) + Δu_UC(k)`` and
+    ``active_limit`` names the limit the move sits on ("u_max", "du_min",
+    ..., "u_next" when the CSG moved ``Δu(k)`` only because ``Δu_UC(k+1)``
+    violates a limit, or "").
+
+    Parameters
+    ----------
+    design : GPCPID
+        The PI/PID, predictor and constants (:func:`pid_from_gpc`).
+    limits : Limits or None
+        Magnitude (``u``) and increment (``du``) limits; either may be None
+        (None: no limits).
+    governor : {"csg", "clip"}, optional
+        "csg" (default): the constrained GPC's move by the :class:`deadtime.CSG`;
+        "clip": ``Δu_UC(k)`` clipped into the limits (eq. 5.28 alone).
+    method : {"exact", "thesis"}, optional
+        The CSG's method (see :class:`deadtime.CSG`; "csg" only).
+
+    Examples
+    --------
+    With the CSG the PID of section 5.4 applies the constrained GPC's moves
+    (here to rounding), without a QP solver:
+
+    >>> import numpy as np
+    >>> import deadtime as dt
+    >>> plant = dt.DelayedTF([2.0], [1, 12, 24])
+    >>> lim = dt.Limits(u=(0.0, 14.0), du=(-1.0, 1.0))
+    >>> pid = dt.pid_from_gpc(plant, N=10, lam=0.0, Ts=0.02).controller(lim)
+    >>> gpc = dt.GPC(plant, 10, Nu=2, lam=0.0, Ts=0.02, limits=lim)
+    >>> a = dt.simulate(plant, pid, 1.0, r=0.5)
+    >>> b = dt.simulate(plant, gpc, 1.0, r=0.5)
+    >>> pid, bool(np.max(np.abs(a.u - b.u)) < 1e-8)
+    (GPCPIDController(PID, governor='csg', method='exact', Ts=0.02), True)
+
+    One sample by hand: the unconstrained law wants a jump of about 334, the
+    increment limit allows 1:
+
+    >>> pid.reset()
+    >>> u = pid.compute(0.5, 0.0)
+    >>> pid.update(u)
+    >>> print(u, f"{pid.du_uc[0]:.1f}", pid.active_limit)
+    1.0 333.5 du_max
     """
 
     def __init__(self, design, limits, governor="csg", method="exact"):
         super().__init__(design.Ts)
         self.design = design
-        self.limits = limits
+        self.limits = limits = Limits.coerce(limits)
         self.governor = governor
         du = limits.du
         u = limits.u
@@ -209,6 +318,7 @@ class GPCPIDController(DiscreteController):
         self.reset()
 
     def reset(self):
+        """Back to rest: zero past outputs, increments and control."""
         self._y = [0.0] * len(self._ly)
         self._du_prev = 0.0
         self.u_prev = 0.0
@@ -217,6 +327,20 @@ class GPCPIDController(DiscreteController):
         self.du_uc = (0.0, 0.0)
 
     def compute(self, r, y):
+        """Control ``u(k) = u(k-1) + Δu*(k)``, from ``Δu_UC(k)`` (eq. 5.38) and ``Δu_UC(k+1)`` (eq. 5.49).
+
+        Parameters
+        ----------
+        r : float
+            Reference ``r(k)`` (taken as constant over the horizon).
+        y : float
+            Measured output ``y(k)``.
+
+        Returns
+        -------
+        float
+            The control to send, inside the limits.
+        """
         yh = self._y
         yh.pop()
         yh.insert(0, float(y))
@@ -245,6 +369,13 @@ class GPCPIDController(DiscreteController):
         return code or ("u_next" if self.governor == "csg" else "")
 
     def update(self, u_applied):
+        """Record the applied control; the next sample's ``Δu(k-1)`` and ``u(k-1)`` come from it.
+
+        Parameters
+        ----------
+        u_applied : float
+            The control ``u_r(k)`` the actuator really applied.
+        """
         self._du_prev = float(u_applied) - self.u_prev
         self.u_prev = float(u_applied)
 
