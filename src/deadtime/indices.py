@@ -55,23 +55,86 @@ def _iae(t, e, a, b):
 
 
 def performance_index(result=None, *, t=None, r=None, y=None, t_r, t_p, L, per_sample=False):
-    """IAE-based performance index J (eq. 2.75).
+    """IAE-based performance index J of a reference step and a load step (eq. 2.75).
 
     ``J = 1/2 [ int_{t_r+L}^{t_p} |r - y| dt + int_{t_p+2L}^{t_end} |r - y| dt ]``
 
     The first integral measures the reference response from the earliest
     instant a controller can affect it (``t_r + L``); the second the rejection
     of a load disturbance applied at ``t_p`` (at the plant input: it shows at
-    ``t_p + L`` and the controller's reaction at ``t_p + 2L``). The infinite
-    upper limit of the thesis is the end of the simulation, so ``t_end``
-    should leave time for the output to settle.
+    ``t_p + L`` and the controller's reaction at ``t_p + 2L``). The error
+    that no controller can remove, during the dead time after each event,
+    is left out, so J compares controllers on what they can change. The
+    infinite upper limit of the thesis is the end of the simulation, so
+    ``t_end`` should leave time for the output to settle, and ``t_p`` should
+    come after the reference response has settled.
 
     Pass a :class:`~deadtime.SimResult` or the arrays ``t``, ``r``, ``y``.
+    Between samples ``|r - y|`` is interpolated linearly and integrated by
+    trapezoids.
 
-    ``per_sample=True`` divides by the sampling period: half the *sum* of
-    ``|r - y|`` over the samples instead of the integral. The thesis's tables
-    appear to use that scale (at ``Ts = 0.1`` s it reproduces the printed
-    values of case study 3.1.2; see the errata page).
+    Parameters
+    ----------
+    result : SimResult, optional
+        A simulation (:func:`deadtime.simulate`); its ``t``, ``r`` and ``y``
+        are used. Give either ``result`` or all three arrays.
+    t : array_like, optional
+        Sampling instants in seconds, 1-D, increasing, at least 2 of them.
+    r : array_like, optional
+        Reference at the instants ``t``.
+    y : array_like, optional
+        Process output at the instants ``t``.
+    t_r : float
+        Time of the reference step (seconds).
+    t_p : float
+        Time of the load step (seconds), ``t_r <= t_p``; the simulation must
+        run at least until ``t_p + 2 L``.
+    L : float
+        Dead time (seconds), ``L >= 0``: the nominal model's dead time
+        ``L_n`` of the thesis.
+    per_sample : bool, optional
+        If True, divide by the mean sampling period: half the *sum* of
+        ``|r - y|`` over the samples instead of the integral. The thesis's
+        tables appear to use that scale (at ``Ts = 0.1`` s it reproduces the
+        printed values of case study 3.1.2; see the errata page). Default
+        False (the integral of eq. 2.75, in seconds times the units of y).
+
+    Returns
+    -------
+    float
+        J, non-negative; smaller is better.
+
+    Raises
+    ------
+    TypeError
+        If neither ``result`` nor all of ``t``, ``r``, ``y`` are given.
+    ValueError
+        If the arrays do not match, ``t_r > t_p``, ``L < 0``, or the
+        simulation ends before ``t_p + 2 L``.
+
+    Examples
+    --------
+    A reference step at ``t_r = 1`` s that the output follows one dead time
+    later (``L = 1`` s) as a first-order lag; no load. The first second of
+    error after the step is not counted; the rest integrates to
+    ``1 - e^-8`` between ``t_r + L = 2`` s and ``t_p = 10`` s, and the tail
+    after ``t_p + 2L = 12`` s adds ``e^-10 - e^-18``:
+
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 20.0, 2001)                       # Ts = 0.01 s
+    >>> r = np.where(t >= 1.0, 1.0, 0.0)
+    >>> y = np.where(t >= 2.0, 1.0 - np.exp(-(t - 2.0)), 0.0)
+    >>> J = performance_index(t=t, r=r, y=y, t_r=1.0, t_p=10.0, L=1.0)
+    >>> exact = 0.5 * ((1 - np.exp(-8.0)) + (np.exp(-10.0) - np.exp(-18.0)))
+    >>> print(f"J = {J:.4f}, analytic {exact:.4f}")
+    J = 0.4999, analytic 0.4999
+
+    On the per-sample scale of the thesis's tables J is ``1/Ts`` = 100 times
+    larger:
+
+    >>> J100 = performance_index(t=t, r=r, y=y, t_r=1.0, t_p=10.0, L=1.0, per_sample=True)
+    >>> print(f"{J100:.2f}")
+    49.99
     """
     if result is not None:
         t, r, y = result.t, result.r, result.y
@@ -156,7 +219,40 @@ def _loop_function(controller, plant):
 
 
 def loop_response(controller, plant, w):
-    """Open-loop frequency response ``L = C P`` at ``w`` (rad/s); see the module docstring."""
+    """The open-loop frequency response ``L(jw) = C(jw) P(jw)`` at the frequencies ``w``.
+
+    The plant's dead time is exact: it contributes ``e^{-jwL}``, a phase lag
+    ``w L`` (rad) that grows without bound, and no change of magnitude. For
+    a discrete controller the loop is the sampled one,
+    ``C(e^{jwTs}) P_d(e^{jwTs})`` with the exact ZOH model ``P_d`` of the
+    plant (see the module docstring); use frequencies below ``pi/Ts``.
+
+    Parameters
+    ----------
+    controller : control.TransferFunction, number, or object with ``freqresp(w)``
+        Continuous (``dt`` = 0) or discrete (``dt`` or ``Ts`` > 0, seconds),
+        as for :func:`margins`.
+    plant : DelayedTF, control.TransferFunction or str
+        Process model with its exact dead time (seconds).
+    w : array_like
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        ``L`` at each frequency, with the shape of ``w``.
+
+    Examples
+    --------
+    ``0.5 e^{-s}/s`` at ``w = 0.5`` rad/s: magnitude 1, phase
+    ``-90 deg - 0.5 rad = -118.65 deg``:
+
+    >>> import numpy as np
+    >>> from deadtime import ipdt
+    >>> Lw = loop_response(0.5, ipdt(1.0, 1.0), [0.5])
+    >>> print(f"|L| = {abs(Lw[0]):.4f}, phase = {np.degrees(np.angle(Lw[0])):.2f} deg")
+    |L| = 1.0000, phase = -118.65 deg
+    """
     return _loop_function(controller, plant)(w)
 
 
@@ -182,7 +278,59 @@ def _default_grid(controller, plant, points_per_decade=400):
 
 @dataclass
 class Margins:
-    """Robustness measures of a loop (see :func:`margins`)."""
+    """The robustness measures of one loop, as computed by :func:`margins`.
+
+    A plain record: :func:`margins` fills it, ``print`` gives a one-line
+    summary. The fields are the constructor's parameters. Conventions are
+    python-control's: frequencies in rad/s, phase margin in degrees, gain
+    margin as a ratio (not dB).
+
+    Parameters
+    ----------
+    Ms : float
+        Maximum sensitivity ``max_w |1 + L(jw)|^-1`` (eq. 2.78), at least 1
+        when ``|L|`` rolls off at high frequency; 1.2 to 2 is the usual
+        industrial range (section 2.4.2), larger is more fragile.
+    w_Ms : float
+        Frequency (rad/s) of that maximum.
+    DM : float
+        Delay margin (seconds, eq. 2.77): the smallest extra dead time that
+        makes the closed loop unstable; 0 if it is already unstable, inf if
+        ``|L|`` never crosses 1.
+    PM : float
+        Phase margin (degrees, in (-180, 180]) at the gain crossover that
+        sets ``DM``; inf without a crossover.
+    wc : float
+        That gain crossover frequency (rad/s, ``|L(j wc)| = 1``); nan
+        without one.
+    GM : float
+        Gain margin: the smallest ``1/|L|`` over the phase crossovers (where
+        ``L`` is real and negative), inf if there is none. A value below 1
+        comes from a phase crossover where ``|L| > 1``: it is the factor by
+        which *lowering* the gain destabilises a conditionally stable loop.
+    wpc : float
+        Frequency (rad/s) of the phase crossover that sets ``GM``; nan if
+        there is none.
+    crossovers : list of (float, float), optional
+        Every gain crossover as a ``(wc, PM)`` pair (rad/s, degrees), in
+        increasing frequency. Several of them is *crossover proliferation*
+        (section 3.1.1), common with dead-time compensators.
+    stable : bool or None, optional
+        Whether the nominal closed loop is stable (None: not determined).
+
+    Examples
+    --------
+    The loop ``0.5 e^-s / s`` crosses over at ``wc = 0.5`` rad/s with
+    ``PM = 90 deg - 0.5 rad``, so ``DM = PM/wc = pi - 1`` s:
+
+    >>> from deadtime import ipdt
+    >>> m = margins(0.5, ipdt(1.0, 1.0))
+    >>> print(m)
+    stable: Ms = 1.590 (at w = 1.14 rad/s), PM = 61.35 deg at wc = 0.5 rad/s, DM = 2.142 s, GM = 3.14
+    >>> import numpy as np
+    >>> print(f"DM = {m.DM:.4f} s, pi - 1 = {np.pi - 1:.4f}; crossovers: {len(m.crossovers)}")
+    DM = 2.1416 s, pi - 1 = 2.1416; crossovers: 1
+    """
 
     Ms: float
     w_Ms: float
@@ -201,17 +349,34 @@ class Margins:
 
 
 def margins(controller, plant, w=None, *, exact_dm=True):
-    """Ms, delay margin, phase margin and gain margin of the loop ``C P``.
+    """Maximum sensitivity Ms (eq. 2.78), delay margin DM (eq. 2.77), phase and gain margins of the loop ``C P``.
+
+    The loop ``L = C P`` keeps the plant's dead time exact (no Padé
+    approximation); for a discrete controller it is the sampled loop (see
+    the module docstring). The delay margin answers the question of the
+    course: how much *more* dead time than the model's can the loop take
+    before it becomes unstable?
 
     Parameters
     ----------
     controller : control.TransferFunction, number, or object with ``freqresp(w)``
-        Continuous (``dt`` = 0) or discrete (``dt`` or ``Ts`` > 0).
+        Continuous (``dt`` = 0) or discrete (``dt`` or ``Ts`` > 0, in
+        seconds). The course's designs (:func:`deadtime.fsp_tuning`,
+        :func:`deadtime.pid_from_fsp`, :class:`deadtime.GPC`, ...) can be
+        passed directly.
     plant : DelayedTF, control.TransferFunction or str
-        Process model with its exact dead time.
+        Process model with its exact dead time (seconds), e.g.
+        ``fopdt(1, 1, 0.2)`` or ``"exp(-s)/s"``.
     w : array_like, optional
-        Frequency grid (rad/s); a log grid covering the loop's dynamics by
-        default. Extrema and crossovers are refined between grid points.
+        Frequency grid (rad/s), at least 3 positive values; a log grid
+        covering the loop's dynamics (and up to the Nyquist frequency
+        ``pi/Ts`` for a discrete controller) by default. Extrema and
+        crossovers are refined between grid points, so a coarse grid is
+        enough as long as it does not miss a crossover.
+    exact_dm : bool, optional
+        For a discrete controller, refine the delay margin on the exactly
+        re-sampled loop (default True; see Notes). Ignored for a continuous
+        controller.
 
     Returns
     -------
@@ -227,6 +392,15 @@ def margins(controller, plant, w=None, *, exact_dm=True):
         smallest ``1/|L|`` over phase crossovers (inf if none). All crossovers
         are listed in ``crossovers`` as ``(wc, PM)`` pairs.
 
+    Raises
+    ------
+    ValueError
+        If the grid ``w`` is not a 1-D array of at least 3 positive
+        frequencies, or the loop is not finite on it (a pole on the
+        imaginary axis).
+
+    Notes
+    -----
     For a discrete controller the rule ``PM/wc`` is only an estimate: a dead
     time that is not a whole number of samples changes the sampled plant by
     more than a phase shift (aliasing), which matters for crossovers close to
@@ -234,6 +408,38 @@ def margins(controller, plant, w=None, *, exact_dm=True):
     sampled loop is refined: the extra dead time is added to the plant, the
     loop is re-sampled exactly, and the estimate is iterated until the loop
     reaches the stability boundary. ``exact_dm=False`` keeps the estimate.
+
+    Stability (``Margins.stable``) is decided by the Nyquist criterion,
+    counted numerically, or, for a sampled loop whose controller exposes its
+    polynomials, from the closed-loop characteristic polynomial.
+
+    Examples
+    --------
+    An integrator with dead time under proportional control,
+    ``L(s) = K e^{-s}/s``, has the textbook answer ``wc = K``,
+    ``PM = pi/2 - K`` (rad), ``DM = (pi/2 - K)/K`` and ``GM = pi/(2K)``:
+
+    >>> import numpy as np
+    >>> from deadtime import ipdt
+    >>> m = margins(0.5, ipdt(1.0, 1.0))
+    >>> print(f"wc = {m.wc:.3f} rad/s, PM = {m.PM:.2f} deg, DM = {m.DM:.4f} s, GM = {m.GM:.4f}")
+    wc = 0.500 rad/s, PM = 61.35 deg, DM = 2.1416 s, GM = 3.1416
+    >>> print(f"{np.degrees(np.pi / 2 - 0.5):.2f} deg, {(np.pi / 2 - 0.5) / 0.5:.4f} s")
+    61.35 deg, 2.1416 s
+
+    Above ``K = pi/2`` the loop is unstable, and the delay margin is 0:
+
+    >>> m = margins(2.0, ipdt(1.0, 1.0))
+    >>> print(m.stable, m.DM, f"PM = {m.PM:.1f} deg")
+    False 0.0 PM = -24.6 deg
+
+    The same gain as a discrete controller sampled every 0.1 s: the
+    zero-order hold costs about ``Ts/2`` of the margin:
+
+    >>> import control
+    >>> m = margins(control.tf([0.5], [1.0], dt=0.1), ipdt(1.0, 1.0))
+    >>> print(f"DM = {m.DM:.3f} s")
+    DM = 2.091 s
     """
     return _margins(controller, plant, w, exact_dm=exact_dm, dm_only=False)
 
@@ -418,11 +624,51 @@ def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
 
 # ------------------------------------------------------------------ RI, dP
 def robustness_index(controller, plant_n, w):
-    """RI(w) = |1 + C(jw) P_n(jw)| / |C(jw) P_n(jw)| (eq. 2.76).
+    """The robustness index RI(w) = |1 + C(jw) P_n(jw)| / |C(jw) P_n(jw)| (eq. 2.76).
 
-    The loop is robustly stable for a multiplicative uncertainty
-    ``P = P_n (1 + dP)`` with ``|dP(w)| <= dP_bar(w)`` when
-    ``RI(w) > dP_bar(w)`` at every frequency.
+    RI is the size of the relative plant error that would bring the loop to
+    the critical point at each frequency. A nominally stable loop stays
+    stable for every multiplicative uncertainty ``P = P_n (1 + dP)`` with
+    ``|dP(w)| <= dP_bar(w)`` if ``RI(w) > dP_bar(w)`` at every frequency
+    (compare with :func:`uncertainty_bound`, or draw both with
+    :func:`plot_robustness`). The test says nothing about a loop that is
+    unstable already: check :func:`margins` first.
+
+    Parameters
+    ----------
+    controller : control.TransferFunction, number, or object with ``freqresp(w)``
+        The controller, continuous or discrete, as for :func:`margins`.
+    plant_n : DelayedTF, control.TransferFunction or str
+        The nominal model ``P_n`` the controller was tuned for, with its
+        dead time (seconds).
+    w : array_like
+        Frequencies in rad/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        RI at each frequency (positive, dimensionless).
+
+    Examples
+    --------
+    At the gain crossover ``|L| = 1``, so ``RI = |1 + L| = 2 sin(PM/2)``;
+    for ``0.5 e^{-s}/s`` (``wc = 0.5`` rad/s, ``PM = 61.35`` deg):
+
+    >>> import numpy as np
+    >>> from deadtime import ipdt
+    >>> ri = robustness_index(0.5, ipdt(1.0, 1.0), [0.5])
+    >>> print(f"{ri[0]:.4f} {2 * np.sin((np.pi / 2 - 0.5) / 2):.4f}")
+    1.0204 1.0204
+
+    The robust PID of section 3.1.1 (lag-dominant plant, ``T0 = 0.3`` s)
+    against errors of 2 % in gain, time constant and dead time:
+
+    >>> from deadtime import fopdt, pid_from_fsp
+    >>> P = fopdt(1.0, 1.0, 0.2)
+    >>> w = np.logspace(-2, 2, 400)
+    >>> ri = robustness_index(pid_from_fsp(P, 0.3), P, w)
+    >>> bool(np.all(ri > uncertainty_bound(P, w, gain=0.02, tau=0.02, delay=0.02)))
+    True
     """
     Lw = loop_response(controller, plant_n, w)
     return np.abs(1.0 + Lw) / np.abs(Lw)
@@ -461,18 +707,66 @@ def _max_over_delay_error(c, theta_max):
 
 
 def uncertainty_bound(plant_n, w, gain=0.0, tau=0.0, delay=0.0, n_grid=11):
-    """Multiplicative uncertainty bound dP_bar(w) for parametric errors.
+    """The multiplicative uncertainty bound dP_bar(w) of parametric errors in gain, time constants and dead time.
 
-    The real plant is taken to differ from ``plant_n`` by a relative gain
-    error in ``[-gain, gain]``, all its time constants (the non-zero poles)
-    scaled by a factor in ``[1 - tau, 1 + tau]``, and its dead time scaled
-    by ``[1 - delay, 1 + delay]`` (e.g. ``gain=0.02`` for 2 %), and
-    ``dP_bar(w) = max |P(jw)/P_n(jw) - 1|`` over those errors.
+    This is the curve that the robustness index of eq. 2.76 is compared
+    with (``RI(w) > dP_bar(w)`` at every frequency). The real plant is taken
+    to differ from ``plant_n`` by a relative gain error in ``[-gain, gain]``,
+    all its time constants (the non-zero poles) scaled by a factor in
+    ``[1 - tau, 1 + tau]``, and its dead time scaled by
+    ``[1 - delay, 1 + delay]`` (e.g. ``gain=0.02`` for 2 %, the errors of
+    section 3.1.1), and ``dP_bar(w) = max |P(jw)/P_n(jw) - 1|`` over those
+    errors.
 
     The maximum over the gain error is reached at an end of its interval
     (``|(1+k) x - 1|`` is convex in ``k``) and the maximum over the delay
     error is computed in closed form; the time-constant factor is sampled at
     ``n_grid`` values, the ends included.
+
+    Parameters
+    ----------
+    plant_n : DelayedTF, control.TransferFunction or str
+        The nominal model, with its dead time (seconds).
+    w : array_like
+        Frequencies in rad/s.
+    gain : float, optional
+        Largest relative gain error, in ``[0, 1)`` (default 0).
+    tau : float, optional
+        Largest relative error of the time constants, in ``[0, 1)``
+        (default 0). The static gain (or the integrator's gain) is kept.
+    delay : float, optional
+        Largest relative error of the dead time, in ``[0, 1)`` (default 0).
+    n_grid : int, optional
+        Number of time-constant factors tried, ``>= 2`` (default 11).
+
+    Returns
+    -------
+    numpy.ndarray
+        dP_bar at each frequency (non-negative, dimensionless), with the
+        shape of ``w``.
+
+    Raises
+    ------
+    ValueError
+        If an error is outside ``[0, 1)`` or ``n_grid < 2``.
+
+    Examples
+    --------
+    A gain error alone is the same at every frequency:
+
+    >>> import numpy as np
+    >>> from deadtime import fopdt
+    >>> P = fopdt(1.0, 1.0, 1.0)
+    >>> uncertainty_bound(P, [0.1, 1.0, 10.0], gain=0.02).round(4).tolist()
+    [0.02, 0.02, 0.02]
+
+    A dead-time error of 10 % (0.1 s here) gives ``2 sin(0.1 w / 2)``, which
+    grows with frequency up to 2: dead-time errors matter at high frequency.
+
+    >>> uncertainty_bound(P, [0.1, 1.0, 10.0], delay=0.1).round(5).tolist()
+    [0.01, 0.09996, 0.95885]
+    >>> (2 * np.sin(0.1 * np.array([0.1, 1.0, 10.0]) / 2)).round(5).tolist()
+    [0.01, 0.09996, 0.95885]
     """
     Pn = as_delayed_tf(plant_n)
     w = np.asarray(w, dtype=float)
@@ -493,10 +787,53 @@ def uncertainty_bound(plant_n, w, gain=0.0, tau=0.0, delay=0.0, n_grid=11):
 
 
 def plot_robustness(controllers, plant_n, w=None, dP=None, ax=None, labels=None):
-    """Plot RI(w) of one or several controllers against the uncertainty bound ``dP`` (log-log).
+    """Plot the robustness index RI(w) (eq. 2.76) of one or several controllers against an uncertainty bound (log-log).
 
-    ``controllers`` is one controller or a list; ``dP`` an array over ``w``
-    (e.g. from :func:`uncertainty_bound`). Returns the axes.
+    A loop passes the robust-stability test where its RI curve stays above
+    the dashed ``dP`` curve at every frequency; the frequencies where they
+    come close are where the model must be good.
+
+    Parameters
+    ----------
+    controllers : controller or list of controllers
+        One controller or a list (or tuple) of them, each as for
+        :func:`robustness_index`.
+    plant_n : DelayedTF, control.TransferFunction or str
+        The nominal model the controllers were tuned for.
+    w : array_like, optional
+        Frequencies in rad/s; by default a log grid covering the dynamics of
+        the first controller's loop.
+    dP : array_like, optional
+        Uncertainty bound at the frequencies ``w`` (e.g. from
+        :func:`uncertainty_bound`), drawn dashed; not drawn if None. Give
+        ``w`` too, so that both share the grid.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure by default.
+    labels : list of str, optional
+        Legend label of each controller, in order; by default "controller 1",
+        "controller 2", ... (or just R_I for a single controller).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    The fast and the robust PID of the lag-dominant case of section 3.1.1:
+
+    >>> import numpy as np
+    >>> import matplotlib.pyplot as plt
+    >>> from deadtime import fopdt, pid_from_fsp
+    >>> P = fopdt(1.0, 1.0, 0.2)
+    >>> w = np.logspace(-2, 2, 200)
+    >>> dP = uncertainty_bound(P, w, gain=0.02, tau=0.02, delay=0.02)
+    >>> ax = plot_robustness([pid_from_fsp(P, 0.3), pid_from_fsp(P, 0.15)], P, w, dP=dP,
+    ...                      labels=["T0 = 0.3 s", "T0 = 0.15 s"])
+    >>> len(ax.get_lines())                   # two RI curves and the bound
+    3
+    >>> [line.get_label() for line in ax.get_lines()][:2]
+    ['$R_I$ T0 = 0.3 s', '$R_I$ T0 = 0.15 s']
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 

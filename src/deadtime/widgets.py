@@ -20,7 +20,7 @@ from .indices import loop_response, margins
 from .limits import Limits
 from .mapping import ConstraintMapping
 from .pid import pid_from_fsp
-from .plants import DelayedTF, fopdt, ipdt, ufopdt
+from .plants import DelayedTF, as_delayed_tf, fopdt, ipdt, ufopdt
 from .signals import step
 from .simulate import label_time_axes, shade_active, simulate
 
@@ -37,11 +37,70 @@ def _pi(Kc, Ti):
 
 
 def dead_time_figure(L=0.5, Kc=1.0, Ti=1.0, K=1.0, tau=1.0, Ts=0.05, t_end=20.0, axes=None):
-    """PI control of ``K e^{-Ls}/(tau s + 1)``: step response and Nyquist plot of the loop.
+    """Draw PI control of ``K e^{-Ls}/(tau s + 1)``: closed-loop step response and Nyquist plot of the loop.
 
-    The Nyquist plot shows where the dead time rotates the loop's response
-    (``e^{-jwL}`` only changes the phase) and the phase margin at the gain
-    crossover. Returns the two axes and the :class:`~deadtime.Margins`.
+    The first experiment of the course. The dead time multiplies the loop by
+    ``e^{-jwL}``, which keeps every magnitude and turns each point of the
+    Nyquist curve clockwise by ``w L`` rad: the curve is pulled towards -1 and
+    the phase margin shrinks by ``wc L``. The delay margin ``DM = PM/wc``
+    (eq. 2.77) is the extra dead time that would use the phase margin up.
+
+    The right panel draws the loop with and without the dead time, the unit
+    circle, -1 and the point of the gain crossover; its title reports PM, DM
+    and Ms (:func:`deadtime.margins`, on the continuous loop). The left panel
+    simulates a unit reference step at 1 s, with the PI discretized by
+    Tustin's method at ``Ts``; the output is clipped for display and the title
+    says when the loop is unstable.
+
+    Parameters
+    ----------
+    L : float, optional
+        Dead time of the plant in seconds, ``>= 0`` (default 0.5).
+    Kc : float, optional
+        Proportional gain of the PI ``Kc (1 + 1/(Ti s))`` (default 1).
+    Ti : float, optional
+        Integral time of the PI in seconds, ``> 0`` (default 1). With
+        ``Ti = tau`` the PI's zero cancels the plant's pole and the loop is
+        ``(K Kc / tau) e^{-Ls}/s``.
+    K : float, optional
+        Static gain of the plant, non-zero (default 1).
+    tau : float, optional
+        Time constant of the plant in seconds, ``> 0`` (default 1).
+    Ts : float, optional
+        Sampling period of the simulated controller in seconds, ``> 0``
+        (default 0.05).
+    t_end : float, optional
+        Length of the simulation in seconds (default 20).
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the step response and for the Nyquist plot; a new 1 x 2
+        figure by default.
+
+    Returns
+    -------
+    axes : pair of matplotlib.axes.Axes
+        The step-response and Nyquist axes.
+    m : Margins
+        Margins of the continuous loop.
+
+    Examples
+    --------
+    With the defaults the PI cancels the pole and the loop is
+    ``e^{-0.5s}/s``: it crosses over at 1 rad/s with
+    ``PM = 90 deg - 0.5 rad``, so ``DM = pi/2 - 0.5 = 1.0708`` s.
+
+    >>> import matplotlib.pyplot as plt
+    >>> axes, m = dead_time_figure(t_end=10.0)
+    >>> print(f"wc = {m.wc:.3f} rad/s, PM = {m.PM:.2f} deg, DM = {m.DM:.4f} s")
+    wc = 1.000 rad/s, PM = 61.35 deg, DM = 1.0708 s
+
+    At ``wc = 1`` rad/s each extra second of dead time costs 1 rad
+    (57.3 deg) of phase margin; 0.7 s more leaves 21.25 deg, and
+    ``DM = pi/2 - 1.2``:
+
+    >>> axes, m = dead_time_figure(L=1.2, t_end=10.0)
+    >>> print(f"PM = {m.PM:.2f} deg, DM = {m.DM:.4f} s, stable: {m.stable}")
+    PM = 21.25 deg, DM = 0.3708 s, stable: True
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
@@ -88,10 +147,46 @@ def dead_time_figure(L=0.5, Kc=1.0, Ti=1.0, K=1.0, tau=1.0, Ts=0.05, t_end=20.0,
 
 
 def dead_time_explorer(L=0.5, Kc=1.0, Ti=1.0):
-    """Sliders over the dead time and the PI gains, redrawing :func:`dead_time_figure`.
+    """Build the interactive :func:`dead_time_figure`: sliders over the dead time and the PI gains.
 
-    Returns an ``ipywidgets`` box; display it in JupyterLab. In the HTML book
-    (no kernel) show :func:`dead_time_figure` for the default state instead.
+    The plant is ``e^{-Ls}/(s + 1)``. Releasing a slider redraws the step
+    response and the Nyquist plot, so students can watch the Nyquist curve
+    turn towards -1 as ``L`` grows and find the dead time at which the loop
+    becomes unstable. Returns an ``ipywidgets`` box; display it in
+    JupyterLab. In the HTML book (no kernel) show :func:`dead_time_figure`
+    for the default state instead.
+
+    Parameters
+    ----------
+    L : float, optional
+        Initial dead time in seconds (default 0.5); the slider spans 0 to 3 s.
+    Kc : float, optional
+        Initial proportional gain of the PI (default 1); the slider spans 0.1
+        to 5.
+    Ti : float, optional
+        Initial integral time of the PI in seconds (default 1); the slider
+        spans 0.2 to 5 s. Initial values outside a slider's span are clipped
+        to it by the slider.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        A row of the three sliders above the output area holding the figure.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = dead_time_explorer(L=1.0)
+    >>> type(box).__name__
+    'VBox'
+    >>> [(s.description, s.value) for s in box.children[0].children]
+    [('L (s)', 1.0), ('Kc', 1.0), ('Ti (s)', 1.0)]
+    >>> plt.close("all")
     """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
@@ -110,11 +205,58 @@ def dead_time_explorer(L=0.5, Kc=1.0, Ti=1.0):
 
 
 def sampling_figure(L=1.05, Ts=0.3, K=1.0, tau=1.0, t_end=6.0, ax=None):
-    """The step response of ``K e^{-Ls}/(tau s + 1)`` and of its exact ZOH model sampled every ``Ts``.
+    """Draw the step response of ``K e^{-Ls}/(tau s + 1)`` and of its exact ZOH model sampled every ``Ts``.
 
-    The title shows the discrete model: ``d`` whole samples of delay and the
-    coefficients of ``B`` (two of them when ``L`` is not a multiple of ``Ts``).
-    Returns the axes and the :class:`~deadtime.DiscreteModel`.
+    Sampling turns the dead time into ``d`` whole samples of delay plus a
+    fraction of a sample. The fraction does not disappear: it becomes a
+    second coefficient of ``B`` (an extra zero of the model). The grey curve is
+    the continuous response, the dots the sampled model's; the dotted red line
+    marks ``t = L``. The title shows ``L/Ts``, ``d``, the coefficients of
+    ``B`` and ``a1`` of the model from :func:`deadtime.c2d`.
+
+    Parameters
+    ----------
+    L : float, optional
+        Dead time in seconds, ``>= 0`` (default 1.05 s = 3.5 ``Ts``).
+    Ts : float, optional
+        Sampling period in seconds, ``> 0`` (default 0.3).
+    K : float, optional
+        Static gain of the plant, non-zero (default 1).
+    tau : float, optional
+        Time constant of the plant in seconds, ``> 0`` (default 1).
+    t_end : float, optional
+        End of the plotted time axis in seconds (default 6).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure by default.
+
+    Returns
+    -------
+    ax : matplotlib.axes.Axes
+        The axes drawn on.
+    G : DiscreteModel
+        The ZOH model of the plant at ``Ts``.
+
+    Examples
+    --------
+    ``L = 1`` s is 3 samples of 0.3 s and a fraction ``theta = 0.1`` s. The
+    first coefficient of ``B`` is the step response ``Ts - theta`` after the
+    dead time, ``1 - e^{-0.2}``; the second brings it to ``1 - e^{-0.3}`` one
+    sample later:
+
+    >>> import numpy as np
+    >>> import matplotlib.pyplot as plt
+    >>> ax, G = sampling_figure(L=1.0, Ts=0.3)
+    >>> print(G.d, np.round(G.b, 4).tolist(), f"{G.a[1]:.4f}")
+    3 [0.1813, 0.0779] -0.7408
+    >>> print(f"{1 - np.exp(-0.2):.4f} {np.exp(-0.2) - np.exp(-0.3):.4f} {-np.exp(-0.3):.4f}")
+    0.1813 0.0779 -0.7408
+
+    A dead time of a whole number of samples needs a single coefficient:
+
+    >>> ax, G = sampling_figure(L=0.9, Ts=0.3)
+    >>> print(G.d, len(G.b))
+    3 1
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
@@ -139,7 +281,41 @@ def sampling_figure(L=1.05, Ts=0.3, K=1.0, tau=1.0, t_end=6.0, ax=None):
 
 
 def sampling_explorer(L=1.05, Ts=0.3):
-    """Sliders over the dead time and the sampling period, redrawing :func:`sampling_figure`."""
+    """Build the interactive :func:`sampling_figure`: sliders over the dead time and the sampling period.
+
+    The plant is ``e^{-Ls}/(s + 1)``. Students can watch the second
+    coefficient of ``B`` vanish whenever ``L`` is a whole number of samples.
+    Returns an ``ipywidgets`` box; display it in JupyterLab.
+
+    Parameters
+    ----------
+    L : float, optional
+        Initial dead time in seconds (default 1.05); the slider spans 0 to
+        3 s in steps of 0.05 s.
+    Ts : float, optional
+        Initial sampling period in seconds (default 0.3); the slider spans
+        0.05 to 1 s.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        A row of the two sliders above the output area holding the figure.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = sampling_explorer(L=1.0, Ts=0.3)
+    >>> type(box).__name__
+    'VBox'
+    >>> [(s.description, s.value) for s in box.children[0].children]
+    [('L (s)', 1.0), ('Ts (s)', 0.3)]
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
@@ -171,23 +347,82 @@ def _sim_window(L, T0):
 
 
 def fsp_figure(plant=None, T0=0.5, beta=None, delay_error=0.0, Ts=None, load=0.5, axes=None):
-    """The FSP of the T0 rule on ``plant`` with a load step, and its robustness readouts.
+    """Simulate the FSP of the T0 rule (section 2.1.3) on ``plant`` with a load step; report its Ms and DM.
+
+    The reference step of 1 comes at 1 s and the load step, at the plant
+    input, once the reference response has settled (at
+    ``1 + 3L + 8 T0`` s); the simulation ends ``2L + 10 T0`` s later. The
+    simulated plant may have a longer or shorter dead time than the model
+    (``delay_error``), to show how a fast tuning loses robustness. The upper
+    axes show ``r``, ``y`` (clipped for display) and the load instant, the
+    lower ones ``u``. The title reports Ms and DM of the *nominal* loop
+    (:func:`deadtime.margins` on the model, without the dead-time error).
 
     Parameters
     ----------
-    plant : first-order model with dead time (default ``e^{-s}/s``, Fig. 15)
-    T0 : closed-loop time constant of the design (seconds)
-    beta : None for the exact filter (eqs. 2.9-2.10 with the pole removed), or a number
-    delay_error : relative error of the real dead time (0.1 = 10 % longer than the model's)
-    Ts : sampling period (default L/50)
-    load : amplitude of the load step
+    plant : DelayedTF, control.TransferFunction or str, optional
+        First-order model with dead time, stable, integrating or unstable, as
+        for :func:`deadtime.fsp_tuning`; the same plant is simulated, up to
+        ``delay_error``. Default ``e^{-s}/s``, the plant of eq. 3.8 and
+        Fig. 15.
+    T0 : float, optional
+        Closed-loop time constant of the design in seconds, ``> 0`` (default
+        0.5). Smaller is faster and more fragile.
+    beta : float, optional
+        Numerator time constant (seconds) of the robustness filter
+        ``(1 + beta s)/(1 + T0 s)`` of eqs. 2.9-2.10. None (default) uses the
+        exact value, which removes the model's pole from the disturbance
+        response; a number sets it by hand (refused for an unstable model).
+    delay_error : float, optional
+        Relative error of the simulated dead time: the plant has
+        ``L (1 + delay_error)`` (0.1 = 10 % longer than the model's). Default 0.
+    Ts : float, optional
+        Sampling period of the controller in seconds; default ``L/50``.
+    load : float, optional
+        Amplitude of the load step, in the units of ``u`` (default 0.5).
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the output and for the control, sharing the time axis; a new
+        2 x 1 figure by default.
 
-    The title reports Ms and DM of the nominal loop (:func:`deadtime.margins`).
-    Returns the two axes and the :class:`~deadtime.Margins`.
+    Returns
+    -------
+    axes : pair of matplotlib.axes.Axes
+        The output and control axes.
+    m : Margins
+        Margins of the nominal loop.
+
+    Raises
+    ------
+    ValueError
+        From :func:`deadtime.fsp_tuning`, e.g. a manual ``beta`` for an
+        unstable model.
+
+    Examples
+    --------
+    The fast tuning ``T0 = 0.5`` s of the integrating case of section 3.1.1,
+    whose delay margin the thesis prints as 0.142 s:
+
+    >>> import numpy as np
+    >>> import matplotlib.pyplot as plt
+    >>> axes, m = fsp_figure(T0=0.5)
+    >>> print(f"Ms = {m.Ms:.2f}, DM = {m.DM:.3f} s")
+    Ms = 2.97, DM = 0.142 s
+
+    A dead time 10 % (0.1 s) longer than the model's is within that margin,
+    20 % is not: the output still settles at the end of the first run and
+    oscillates with a growing amplitude in the second.
+
+    >>> for err in (0.1, 0.2):
+    ...     axes, m = fsp_figure(T0=0.5, delay_error=err)
+    ...     y = axes[0].get_lines()[1].get_ydata()
+    ...     print(f"{err:.0%}: max |y - 1| over the last 50 samples = {np.abs(y[-50:] - 1).max():.2f}")
+    10%: max |y - 1| over the last 50 samples = 0.05
+    20%: max |y - 1| over the last 50 samples = 2.82
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
-    P = ipdt(1.0, 1.0) if plant is None else plant
+    P = ipdt(1.0, 1.0) if plant is None else as_delayed_tf(plant)
     design = fsp_tuning(P, T0) if beta is None else fsp_tuning(P, T0, beta=float(beta))
     L = design.model.L
     Ts = L / 50.0 if Ts is None else Ts
@@ -213,11 +448,50 @@ def fsp_figure(plant=None, T0=0.5, beta=None, delay_error=0.0, Ts=None, load=0.5
 
 
 def fsp_explorer(plant=None, T0=0.5):
-    """Sliders over T0, the filter's beta (or the exact rule) and a dead-time error, redrawing :func:`fsp_figure`."""
+    """Build the interactive :func:`fsp_figure`: sliders over T0, the filter's beta and a dead-time error.
+
+    The beta slider is enabled only when the "exact beta" box is unticked;
+    combinations that :func:`deadtime.fsp_tuning` refuses print the reason
+    instead of a figure. Returns an ``ipywidgets`` box; display it in
+    JupyterLab.
+
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str, optional
+        First-order model with dead time (default ``e^{-s}/s``, Fig. 15). Its
+        dead time ``L`` scales the T0 slider, which spans ``0.05 L`` to
+        ``3 L``.
+    T0 : float, optional
+        Initial closed-loop time constant in seconds, ``> 0`` (default 0.5);
+        the beta slider starts at the exact beta for this T0.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        Two rows of controls (T0 and dead-time error; the "exact beta" box
+        and beta) above the output area holding the figure.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = fsp_explorer(T0=0.5)
+    >>> type(box).__name__
+    'VBox'
+    >>> [c.description for row in box.children[:2] for c in row.children]
+    ['T0 (s)', 'L error', 'exact beta', 'beta (s)']
+    >>> box.children[1].children[1].disabled        # beta follows the exact rule
+    True
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
-    P = ipdt(1.0, 1.0) if plant is None else plant
+    P = ipdt(1.0, 1.0) if plant is None else as_delayed_tf(plant)
     L = P.delay
     sT0 = ipw.FloatSlider(value=T0, min=0.05 * L, max=3.0 * L, step=0.05 * L, description="T0 (s)",
                           continuous_update=False)
@@ -245,15 +519,57 @@ def fsp_explorer(plant=None, T0=0.5):
 
 
 def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
-    """PID (eqs. 2.17-2.20) and FSP tuned with the same T0 on ``plant``: responses and Ms/DM of each.
+    """Compare the PID of eqs. 2.17-2.20 with the FSP of the same T0 on ``plant``: responses, Ms, DM and J.
 
-    The FSP uses the Padé-based filter for stable models (as the thesis's
-    comparison does) and the exact one otherwise. Returns the two axes and a
-    dict ``{"PID": Margins, "FSP": Margins}``.
+    Both designs aim at the same nominal closed-loop time constant ``T0``;
+    the PID approximates the FSP's equivalent controller with a first-order
+    Padé approximant of the dead time (section 2.1.3). The FSP uses the
+    Padé-based filter for stable models (as the thesis's comparison does) and
+    the exact one otherwise. Both loops get a unit reference step at 1 s and
+    a load step of 0.2 (with the sign of the model's gain) once the reference
+    response has settled; the legend reports Ms and DM of each nominal loop
+    (:func:`deadtime.margins`) and its J (eq. 2.75, the integral).
+
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str, optional
+        First-order model with dead time, stable, integrating or unstable.
+        Default ``e^{-0.2s}/(s + 1)``, the lag-dominant case of section 3.1.1.
+    T0 : float, optional
+        Closed-loop time constant of both designs in seconds, ``> 0``;
+        default the plant's dead time (``T0/L = 1``).
+    Ts : float, optional
+        Sampling period of both controllers in seconds; default ``L/50``.
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the output and for the control, sharing the time axis; a new
+        2 x 1 figure by default.
+
+    Returns
+    -------
+    axes : pair of matplotlib.axes.Axes
+        The output and control axes.
+    margins : dict
+        ``{"PID": Margins, "FSP": Margins}`` of the two nominal loops.
+
+    Examples
+    --------
+    The delay-dominant case of section 3.1.1 (``e^{-5s}/(s + 1)``). With a
+    robust tuning both controllers tolerate about the same dead-time error
+    (the thesis prints 8.94 s and 9.23 s); with a fast one the FSP's margin
+    collapses (printed: 5.52 s and 1.49 s):
+
+    >>> import matplotlib.pyplot as plt
+    >>> from deadtime import fopdt
+    >>> for T0 in (3.0, 1.0):
+    ...     axes, ms = pid_fsp_figure(fopdt(1.0, 1.0, 5.0), T0=T0)
+    ...     print(f"T0 = {T0:g} s: DM_PID = {ms['PID'].DM:.3f} s, DM_FSP = {ms['FSP'].DM:.3f} s")
+    T0 = 3 s: DM_PID = 8.943 s, DM_FSP = 9.239 s
+    T0 = 1 s: DM_PID = 5.527 s, DM_FSP = 1.491 s
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
-    P = fopdt(1.0, 1.0, 0.2) if plant is None else plant
+    P = fopdt(1.0, 1.0, 0.2) if plant is None else as_delayed_tf(plant)
     pid = pid_from_fsp(P, T0 if T0 is not None else P.delay)
     T0 = pid.T0
     stable = pid.model.kind == "stable"
@@ -280,7 +596,45 @@ def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
 
 
 def pid_fsp_explorer(T0_over_L=1.0, case="stable, lag dominant"):
-    """A plant menu (the four normalised cases of sec. 3.1.1) and a T0/L slider, redrawing :func:`pid_fsp_figure`."""
+    """Build the interactive :func:`pid_fsp_figure`: a menu of the four plants of sec. 3.1.1 and a T0/L slider.
+
+    The plants are ``e^{-0.2s}/(s + 1)`` ("stable, lag dominant"),
+    ``e^{-5s}/(s + 1)`` ("stable, delay dominant"), ``e^{-s}/s``
+    ("integrating") and ``e^{-s}/(s - 1)`` ("unstable"). Sliding T0/L shows
+    where the FSP's performance advantage over the PID is bought with
+    robustness. Returns an ``ipywidgets`` box; display it in JupyterLab.
+
+    Parameters
+    ----------
+    T0_over_L : float, optional
+        Initial ratio of the closed-loop time constant to the dead time
+        (default 1); the slider spans 0.3 to 3.
+    case : str, optional
+        Initial plant, one of the four names above (default
+        "stable, lag dominant").
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The plant menu and the slider above the output area holding the
+        figure.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = pid_fsp_explorer(T0_over_L=0.5, case="integrating")
+    >>> menu, slider = box.children[0].children
+    >>> list(menu.options)
+    ['stable, lag dominant', 'stable, delay dominant', 'integrating', 'unstable']
+    >>> menu.value, slider.value
+    ('integrating', 0.5)
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
@@ -302,17 +656,73 @@ def pid_fsp_explorer(T0_over_L=1.0, case="stable, lag dominant"):
 
 # ---------------------------------------------------------------------- GPC
 def gpc_figure(N=9, Nu=1, lam=5.0, u_max=None, du_max=None, plant=None, Ts=0.1, noise_var=0.0, axes=None):
-    """The GPC on ``plant`` (default ``e^{-s}/s``, section 3.2.2), optionally with limits on ``u`` and ``du``.
+    """Simulate the GPC (section 2.2.5) on ``plant``, optionally with limits on u and du; report its Ms and DM.
 
-    Reference step at 1 s, load step of -0.05 later. ``u_max``/``du_max``
-    (None: no limit) set symmetric-free limits ``u in [-0.1, u_max]`` and
-    ``du in [-du_max, du_max]``, planned by the GPC and enforced by the actuator.
-    The title reports Ms and DM of the unconstrained law. Returns the axes and
-    the :class:`~deadtime.Margins`.
+    The default plant is ``e^{-s}/s`` of section 3.2.2 (at ``Ts = 0.1`` s its
+    ZOH model is eq. 3.30), and the default tuning is that section's fast
+    one. Reference step of 1 at 1 s, load step of -0.05 at
+    ``1 + 15 max(L, Ts)`` s, end ``12 max(L, Ts)`` s later. With limits the
+    GPC plans its moves with them (a QP) and the actuator enforces them:
+    ``u in [-0.1, u_max]`` (the lower limit of section 3.2.2) and
+    ``du in [-du_max, du_max]``; the limits of ``u`` are drawn on the control
+    axes. The title reports Ms and DM of the unconstrained law (the limits
+    make the loop nonlinear; the margins describe the linear controller).
+
+    Parameters
+    ----------
+    N : int, optional
+        Prediction horizon in samples after the dead time, ``>= 1``
+        (default 9).
+    Nu : int, optional
+        Control horizon in samples, ``>= 1``; a value above ``N`` is reduced
+        to ``N`` (default 1).
+    lam : float, optional
+        Weight ``lambda >= 0`` of the control increments in the cost
+        (default 5). Larger is slower and more robust.
+    u_max : float, optional
+        Upper limit of ``u``, above -0.1; None (default) for no magnitude
+        limit.
+    du_max : float, optional
+        Limit of ``|du|`` per sample, ``> 0``; None (default) for no rate
+        limit.
+    plant : DelayedTF, optional
+        The process, also used (sampled at ``Ts``) as the GPC's model; default
+        ``e^{-s}/s``.
+    Ts : float, optional
+        Sampling period in seconds, ``> 0`` (default 0.1).
+    noise_var : float, optional
+        Variance of the white Gaussian measurement noise, ``>= 0`` (default 0;
+        the noise is seeded, so runs repeat).
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the output and for the control, sharing the time axis; a new
+        2 x 1 figure by default.
+
+    Returns
+    -------
+    axes : pair of matplotlib.axes.Axes
+        The output and control axes.
+    m : Margins
+        Margins of the unconstrained GPC's loop.
+
+    Examples
+    --------
+    The two tunings of section 3.2.2: the fast one (the thesis prints
+    ``Ms = 3.8`` and ``DM = 0.09`` s, see the errata page for the 0.083 s of
+    the sampled loop) and the robust one (printed ``Ms = 1.9``,
+    ``DM = 0.93`` s):
+
+    >>> import matplotlib.pyplot as plt
+    >>> axes, m = gpc_figure()
+    >>> print(f"Ms = {m.Ms:.2f}, DM = {m.DM:.3f} s")
+    Ms = 3.74, DM = 0.083 s
+    >>> axes, m = gpc_figure(N=30, lam=1250.0)
+    >>> print(f"Ms = {m.Ms:.2f}, DM = {m.DM:.2f} s")
+    Ms = 1.90, DM = 0.93 s
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
-    P = ipdt(1.0, 1.0) if plant is None else plant
+    P = ipdt(1.0, 1.0) if plant is None else as_delayed_tf(plant)
     lim = Limits(u=None if u_max is None else (-0.1, float(u_max)),
                  du=None if du_max is None else (-float(du_max), float(du_max)))
     model = c2d(P, Ts)
@@ -339,7 +749,46 @@ def gpc_figure(N=9, Nu=1, lam=5.0, u_max=None, du_max=None, plant=None, Ts=0.1, 
 
 
 def gpc_explorer(N=9, Nu=1, lam=5.0):
-    """Sliders over N, Nu, lambda and the limits on u and du, redrawing :func:`gpc_figure`."""
+    """Build the interactive :func:`gpc_figure`: sliders over N, Nu, lambda and the limits on u and du.
+
+    The limits apply only when the "limits" box is ticked; the magnitude
+    limit is ``u in [-0.1, u max]`` and the rate limit ``|du| <= |du| max``.
+    The plant is ``e^{-s}/s`` sampled at 0.1 s. Returns an ``ipywidgets``
+    box; display it in JupyterLab.
+
+    Parameters
+    ----------
+    N : int, optional
+        Initial prediction horizon in samples (default 9); the slider spans
+        1 to 40.
+    Nu : int, optional
+        Initial control horizon in samples (default 1); the slider spans 1 to
+        10, and the figure uses ``min(Nu, N)``.
+    lam : float, optional
+        Initial weight of the control increments (default 5); the slider is
+        logarithmic, from 0.1 to 10^4.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        Two rows of controls (N, Nu, lambda; the "limits" box, u max,
+        |du| max) above the output area holding the figure.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = gpc_explorer(N=30, lam=1250.0)
+    >>> [(c.description, c.value) for c in box.children[0].children]
+    [('N', 30), ('Nu', 1), ('lambda', 1250.0)]
+    >>> [c.description for c in box.children[1].children]
+    ['limits', 'u max', '|du| max']
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
@@ -364,15 +813,69 @@ _AW_COLORS = {"none": "tab:gray", "IA": "tab:blue", "BC": "tab:green", "ER": "ta
 
 def antiwindup_figure(schemes=("none", "IA", "BC", "ER"), u_max=1.0, du_max=None, noise_var=0.0, r_step=0.9,
                       T0=0.507, Tt=0.68, seed=1, axes=None):
-    """PID from the FSP on the plant of eq. 2.65 with a saturating actuator, one line per anti-windup scheme.
+    """Simulate the PID on the plant of eq. 2.65 with a saturating actuator, one run per anti-windup scheme (Fig. 13).
 
-    ``u`` in ``[0, u_max]`` (and ``|du| <= du_max`` if given), reference step
-    ``r_step`` at 12 s as in Fig. 13, optional measurement noise. The output
-    axis shows ``y``; the control axis the applied control of each scheme and
-    the control the loop without anti-windup wanted (dotted), which is where
-    windup shows. Back-calculation uses the tracking time ``Tt`` (0.68 s as
-    in section 2.3.3). Returns the axes and a dict scheme -> mean error over
-    the last 20 s.
+    The plant is the FOPDT whose ZOH model at 0.1 s is eq. 2.65,
+    ``0.09 z^-10/(z - 0.9)``: gain 0.9, time constant ``-0.1/ln 0.9 = 0.949``
+    s and a dead time of 1 s. The PID is tuned by the T0 rule (eq. 2.18) and
+    runs at ``Ts = 0.1`` s. ``u`` is limited to ``[0, u_max]`` (and
+    ``|du| <= du_max`` if given); the reference step ``r_step`` comes at
+    12 s as in Fig. 13, with optional measurement noise. The output axes show
+    ``y``; the control axes the applied control of each scheme and the
+    control the loop without anti-windup wanted (dotted), which is where
+    windup shows. The runs last 60 s.
+
+    Parameters
+    ----------
+    schemes : sequence of str, optional
+        The schemes to compare, each drawn in its colour: "none" (the
+        actuator only clips), "IA" (incremental algorithm, section 2.3.1),
+        "BC" (back-calculation, section 2.3.2), "ER" (error recalculation,
+        section 2.3.3) and "RG" (reference governor, section 2.3.4). Default
+        the first four.
+    u_max : float, optional
+        Upper limit of the control, ``> 0`` (lower limit 0); default 1, as in
+        Fig. 13.
+    du_max : float, optional
+        Limit of ``|du|`` per sample; None (default) for no rate limit.
+    noise_var : float, optional
+        Variance of the white Gaussian measurement noise, ``>= 0`` (default 0;
+        Fig. 13 uses 0.05).
+    r_step : float, optional
+        Amplitude of the reference step (default 0.9, as in Fig. 13).
+    T0 : float, optional
+        Closed-loop time constant of the PID's tuning in seconds (default
+        0.507 s, the tuning closest to the printed PID of eq. 2.66; see the
+        errata page).
+    Tt : float, optional
+        Tracking time of back-calculation in seconds, ``> 0`` (default 0.68 s,
+        as in section 2.3.3); used only by "BC".
+    seed : int, optional
+        Seed of the measurement noise (default 1), so runs repeat.
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the output and for the control, sharing the time axis; a new
+        2 x 1 figure by default.
+
+    Returns
+    -------
+    axes : pair of matplotlib.axes.Axes
+        The output and control axes.
+    errors : dict
+        Scheme name -> mean of ``r - y`` over the last 20 s (``t >= 40`` s):
+        the steady-state error each scheme leaves.
+
+    Examples
+    --------
+    With the noise of Fig. 13 the schemes that keep the controller's memory
+    consistent with the clipped control leave a steady-state error, ER the
+    smallest (the steady state needs ``u = u_max`` exactly, see the errata
+    page); without anti-windup the error is almost zero here:
+
+    >>> import matplotlib.pyplot as plt
+    >>> axes, errors = antiwindup_figure(noise_var=0.05)
+    >>> print(", ".join(f"{k} {v:.3f}" for k, v in errors.items()))
+    none 0.005, IA 0.451, BC 0.289, ER 0.143
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
@@ -407,7 +910,43 @@ def antiwindup_figure(schemes=("none", "IA", "BC", "ER"), u_max=1.0, du_max=None
 
 
 def antiwindup_explorer(u_max=1.0, noise_var=0.0):
-    """Checkboxes for the schemes and sliders for the limits and the noise, redrawing :func:`antiwindup_figure`."""
+    """Build the interactive :func:`antiwindup_figure`: checkboxes for the schemes, sliders for limits, noise and r.
+
+    Below the figure the mean error over the last 20 s of each chosen scheme
+    is printed. A rate limit of 0 means no rate limit; with no scheme ticked
+    the loop without anti-windup is drawn. Returns an ``ipywidgets`` box;
+    display it in JupyterLab.
+
+    Parameters
+    ----------
+    u_max : float, optional
+        Initial upper limit of the control (default 1); the slider spans 0.5
+        to 2.
+    noise_var : float, optional
+        Initial variance of the measurement noise (default 0); the slider
+        spans 0 to 0.1.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        A row of scheme checkboxes ("none" and "ER" ticked), two rows of
+        sliders (u max, |du| max; noise variance, r step) and the output area.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = antiwindup_explorer(noise_var=0.05)
+    >>> [(c.description, c.value) for c in box.children[0].children]
+    [('none', True), ('IA', False), ('BC', False), ('ER', True), ('RG', False)]
+    >>> [(c.description, c.value) for c in box.children[2].children]
+    [('noise var', 0.05), ('r step', 0.9)]
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
@@ -432,13 +971,71 @@ def antiwindup_explorer(u_max=1.0, noise_var=0.0):
 
 def mapping_figure(T0=0.72, N=9, y_max=1.1, u_max=0.6, du_max=0.1, antiwindup="ER", gain_error=0.0,
                    delay_error=0.0, noise_var=0.0, axes=None):
-    """PID + anti-windup with and without constraint mapping on the IPDT of section 3.2.2 (Fig. 20).
+    """Simulate PID + anti-windup with and without constraint mapping (section 3.2.1) on ``e^{-s}/s`` (Fig. 20).
 
-    Limits ``u in [-0.1, u_max]``, ``|du| <= du_max``, ``y in [0, y_max]``;
-    unit reference step at 1 s and a load step of -0.2 at 50 s. The plant's
-    gain and dead time can be off the model by the given fractions. The
-    control axis shades where each limit of the mapped loop was active.
-    Returns the axes and a dict with J and the largest output of both loops.
+    Constraint mapping (Algorithm 4) turns the output limits into bounds on
+    the current control from the predictions of the model over ``N``
+    samples, so that the PID backs off before the output reaches a limit.
+    Both runs use the same PID (from the FSP rule, at ``Ts = 0.1`` s) and
+    anti-windup on ``e^{-s}/s`` with the limits of section 3.2.2,
+    ``u in [-0.1, u_max]``, ``|du| <= du_max``, ``y in [0, y_max]``; without
+    mapping only the actuator enforces the limits of ``u`` and ``du``, and
+    nothing the output limit. Unit reference step at 1 s and a load step of
+    -0.2 at 50 s; the runs last 100 s. The plant's gain and dead time can be
+    off the model by the given fractions (the controller keeps the nominal
+    model). The control axis shades where each limit of the mapped loop was
+    active.
+
+    Parameters
+    ----------
+    T0 : float, optional
+        Closed-loop time constant of the PID's tuning in seconds (default
+        0.72 s: the printed 0.73 s is rounded, see the errata page).
+    N : int, optional
+        Prediction horizon of the mapping in samples, ``>= 1`` (default 9).
+    y_max : float, optional
+        Upper limit of the output (default 1.1; the lower limit is 0).
+    u_max : float, optional
+        Upper limit of the control (default 0.6; the lower limit is -0.1).
+    du_max : float, optional
+        Limit of ``|du|`` per sample, ``> 0`` (default 0.1).
+    antiwindup : str or None, optional
+        "ER" (default), "RG", "IA", "BC", or "none"/None for none.
+    gain_error : float, optional
+        Relative error of the plant's gain (0.2 = 20 % more than the model's);
+        default 0.
+    delay_error : float, optional
+        Relative error of the plant's dead time (0.2 = 20 % longer); default 0.
+    noise_var : float, optional
+        Variance of the white Gaussian measurement noise, ``>= 0`` (default 0;
+        the noise is seeded, so runs repeat).
+    axes : pair of matplotlib.axes.Axes, optional
+        Axes for the output and for the control, sharing the time axis; a new
+        2 x 1 figure by default.
+
+    Returns
+    -------
+    axes : pair of matplotlib.axes.Axes
+        The output and control axes.
+    info : dict
+        For each run, keyed "without mapping" and "with mapping (N = ...)",
+        a dict with ``"J"`` (eq. 2.75 on the per-sample scale of the thesis's
+        tables, ``t_r = 1`` s, ``t_p = 50`` s, ``L = 1`` s) and ``"y_max"``,
+        the largest output.
+
+    Examples
+    --------
+    Only the mapped loop respects the output limit of 1.1, and it performs
+    better too (the thesis prints ``J_PID = 9.8``; on the errata page our
+    8.62 is explained):
+
+    >>> import matplotlib.pyplot as plt
+    >>> axes, info = mapping_figure()
+    >>> for name, v in info.items():
+    ...     print(f"{name}: J = {v['J']:.2f}, max y = {v['y_max']:.3f}")
+    without mapping: J = 9.57, max y = 1.175
+    with mapping (N = 9): J = 8.62, max y = 1.048
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
 
@@ -475,7 +1072,31 @@ def mapping_figure(T0=0.72, N=9, y_max=1.1, u_max=0.6, du_max=0.1, antiwindup="E
 
 
 def mapping_explorer():
-    """Sliders over the limits, the horizon and the modelling error, redrawing :func:`mapping_figure`."""
+    """Build the interactive :func:`mapping_figure`: sliders over limits, horizon, anti-windup and modelling error.
+
+    Below the figure J and the largest output of both loops are printed.
+    Every control starts at the default of :func:`mapping_figure`. Returns an
+    ``ipywidgets`` box; display it in JupyterLab.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        Three rows of controls (T0, N, anti-windup; y max, u max, |du| max;
+        gain error, delay error) above the output area.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = mapping_explorer()
+    >>> [[c.description for c in row.children] for row in box.children[:3]]
+    [['T0', 'N', 'anti-windup'], ['y max', 'u max', '|du| max'], ['gain error', 'delay error']]
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
@@ -523,18 +1144,66 @@ def _polygon(du, ul, u_prev):
 
 def csg_figure(du_uc=(0.81, -2.83), u_prev=0.74, H=None, du_limits=(-1.0, 1.0), u_limits=(0.0, 14.0),
                transformed=False, ax=None):
-    """The constrained GPC move for Nu = 2 drawn in the (du(k), du(k+1)) plane (Figs. 29-35).
+    """Draw the constrained GPC move for Nu = 2 in the (du(k), du(k+1)) plane (Figs. 29-35).
 
     The feasible polygon (increment box and magnitude band, which moves with
     ``u(k-1)``), level ellipses of the cost centred at the unconstrained
     optimum, the QP optimum (the exact CSG), and the answer of Algorithm 7
     with its conjugate projection (the line ``l_2`` of Figs. 32-35, dashed,
     up to the edge it projects on; its marker uses the best ``du(k+1)`` for
-    Algorithm 7's ``du(k)``, since the algorithm computes only the first). ``transformed=True`` draws the same
-    in the coordinates ``H^(1/2) du``, where the ellipses are circles and the
-    optimum is the Euclidean projection (Fig. 31). ``H`` defaults to the
-    Hessian of the case study of section 5.4. Returns the axis and a dict
-    with both answers.
+    Algorithm 7's ``du(k)``, since the algorithm computes only the first).
+    ``transformed=True`` draws the same in the coordinates ``H^(1/2) du``,
+    where the ellipses are circles and the optimum is the Euclidean
+    projection (Fig. 31).
+
+    Parameters
+    ----------
+    du_uc : pair of float, optional
+        The unconstrained optimum ``(du_UC(k), du_UC(k+1))`` (default
+        ``(0.81, -2.83)``).
+    u_prev : float, optional
+        The previous control ``u(k-1)`` (default 0.74); it shifts the
+        magnitude band.
+    H : array_like, optional
+        The 2 x 2 Hessian of the GPC's cost in ``(du(k), du(k+1))``,
+        symmetric positive definite; default that of the case study of
+        section 5.4 (eq. 5.52 at ``Ts = 0.02`` s, ``N = 10``, ``Nu = 2``,
+        ``lambda = 0``).
+    du_limits : pair of float, optional
+        ``(du_min, du_max)``, the limits of each increment (default
+        ``(-1, 1)``, as in section 5.4).
+    u_limits : pair of float, optional
+        ``(u_min, u_max)``, the limits of the control (default ``(0, 14)``,
+        as in section 5.4).
+    transformed : bool, optional
+        Draw in the coordinates ``H^(1/2) du`` (default False).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on; a new figure by default.
+
+    Returns
+    -------
+    ax : matplotlib.axes.Axes
+        The axes drawn on.
+    answers : dict
+        ``{"exact": du(k) of the QP optimum, "thesis": du(k) of Algorithm 7}``.
+
+    Examples
+    --------
+    With the defaults ``du_UC(k+1)`` violates both its limits; Algorithm 7
+    then projects on one edge only and misses the QP optimum, which sits on
+    ``u(k) = u_min = 0`` (see the errata page):
+
+    >>> import matplotlib.pyplot as plt
+    >>> ax, ans = csg_figure()
+    >>> print(f"QP {ans['exact']:.4f}, Algorithm 7 {ans['thesis']:.4f}")
+    QP -0.7400, Algorithm 7 -0.6888
+
+    When only the increment limit of ``du(k+1)`` is violated the two agree:
+
+    >>> ax, ans = csg_figure(du_uc=(0.5, 1.5))
+    >>> print(f"QP {ans['exact']:.4f}, Algorithm 7 {ans['thesis']:.4f}")
+    QP 0.9095, Algorithm 7 0.9095
+    >>> plt.close("all")
     """
     import matplotlib.pyplot as plt
     from scipy.linalg import sqrtm
@@ -608,7 +1277,41 @@ def csg_figure(du_uc=(0.81, -2.83), u_prev=0.74, H=None, du_limits=(-1.0, 1.0), 
 
 
 def csg_explorer(du_uc=(0.81, -2.83), u_prev=0.74):
-    """Sliders for the unconstrained optimum and u(k-1), redrawing :func:`csg_figure`."""
+    """Build the interactive :func:`csg_figure`: sliders over the unconstrained optimum and u(k-1).
+
+    Below the figure the QP optimum's ``du(k)`` and Algorithm 7's are
+    printed, so students can search for the cases where they differ; a
+    checkbox switches to the coordinates ``H^(1/2) du``. The Hessian and the
+    limits are those of section 5.4. Returns an
+    ``ipywidgets`` box; display it in JupyterLab.
+
+    Parameters
+    ----------
+    du_uc : pair of float, optional
+        Initial unconstrained optimum ``(du_UC(k), du_UC(k+1))`` (default
+        ``(0.81, -2.83)``); both sliders span -4 to 4.
+    u_prev : float, optional
+        Initial ``u(k-1)`` (default 0.74); the slider spans 0 to 14.
+
+    Returns
+    -------
+    ipywidgets.VBox
+        Two rows of controls (the two components of the optimum; u(k-1) and
+        the coordinates box) above the output area.
+
+    Examples
+    --------
+    Outside a notebook the output area writes terminal control codes while
+    it draws; the example silences them.
+
+    >>> import contextlib, io
+    >>> import matplotlib.pyplot as plt
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = csg_explorer(du_uc=(0.5, 1.5))
+    >>> [(c.description, c.value) for row in box.children[:2] for c in row.children]
+    [('du_UC(k)', 0.5), ('du_UC(k+1)', 1.5), ('u(k-1)', 0.74), ('H^(1/2) coordinates', False)]
+    >>> plt.close("all")
+    """
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
