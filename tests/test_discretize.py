@@ -170,3 +170,11 @@ def test_static_gain_is_kept(K, tau, L, Ts):
     G = dt.c2d(dt.fopdt(K, tau, L), Ts)
     assert G.dcgain() == pytest.approx(K, rel=1e-9)
     assert G.d == int(np.floor(L / Ts + 1e-9))
+
+
+def test_from_tf_accepts_a_sampling_period_of_one_second():
+    # dt = 1.0 compares equal to True; it is a real sampling period (the shower of section 3.2.3 uses Ts = 1 s)
+    m = dt.DiscreteModel.from_tf(control.tf([0.1], [1.0, -0.9], 1.0))
+    assert m.Ts == 1.0 and m.d == 0 and m.b.tolist() == [0.1] and m.a.tolist() == [1.0, -0.9]
+    with pytest.raises(ValueError, match="sampling period"):
+        dt.DiscreteModel.from_tf(control.tf([0.1], [1.0, -0.9], True))

@@ -46,7 +46,7 @@ def test_cancel_common_roots_removes_shared_factors_and_keeps_the_function(commo
     den = np.real(npoly.polyfromroots(common + [p + 10.0 for p in poles]))   # distinct from the zeros
     n2, d2 = pz.cancel_common_roots(num, den)
     assert n2.size == num.size - len(common) and d2.size == den.size - len(common)
-    x = np.array([0.3 + 0.2j, -0.7j, 1.5, 2.0 + 1.0j])
+    x = np.array([0.3 + 0.2j, -0.7j, 1.5 + 0.5j, 2.0 + 1.0j])    # off the real axis, where all roots lie
     np.testing.assert_allclose(npoly.polyval(x, n2) / npoly.polyval(x, d2),
                                npoly.polyval(x, num) / npoly.polyval(x, den), rtol=1e-8)
 

@@ -45,7 +45,31 @@ _DELAY_SNAP = 1e-9
 
 @dataclass(frozen=True, eq=False)
 class DiscreteModel:
-    """``A(z^-1) y(k) = z^-d B(z^-1) u(k-1)`` (thesis eq. 2.27).
+    """Discrete model with dead time ``A(z^-1) y(k) = z^-d B(z^-1) u(k-1)`` (thesis eq. 2.27, eq. 2.23).
+
+    This is the form every model-based controller of the package works with
+    (Smith predictors, GPC, constraint mapping). The whole input-output
+    transfer function is ``z^-(d+1) B(z^-1)/A(z^-1)``: the extra sample of
+    delay is the "no instantaneous response" assumption of eq. 2.22, so
+    ``d`` counts the samples of dead time *beyond* that one. The noise term
+    of the CARIMA model (eq. 2.27) is not part of the object; GPC adds it.
+
+    Usually built by :func:`c2d` from a continuous plant (exact ZOH) or by
+    :meth:`from_tf` from a discrete python-control transfer function.
+
+    Parameters
+    ----------
+    b : array_like
+        Coefficients ``b_0, b_1, ..., b_nb`` of ``B(z^-1)`` (ascending powers
+        of ``z^-1``), finite, not empty.
+    a : array_like
+        Coefficients ``a_0, a_1, ..., a_na`` of ``A(z^-1)``, finite, with
+        ``a[0] != 0``. Both ``a`` and ``b`` are divided by ``a[0]``, so that
+        the stored ``a[0]`` is 1.
+    d : int
+        Dead time in samples, ``d >= 0`` (an integer, not a bool).
+    Ts : float
+        Sampling period in seconds, ``> 0``.
 
     Attributes
     ----------
@@ -57,6 +81,25 @@ class DiscreteModel:
         Dead time in samples (``d >= 0``).
     Ts : float
         Sampling period in seconds.
+
+    Examples
+    --------
+    The integrating plant ``e^-s/s`` sampled at 0.1 s is ``0.1 z^-10/(z - 1)``
+    (eq. 3.30): ``B = 0.1``, ``A = 1 - z^-1`` and ``d = 10``, so a unit step
+    applied at ``k = 0`` reaches the output at ``k = d + 1 = 11`` and then
+    ramps by 0.1 per sample.
+
+    >>> import deadtime as dt
+    >>> G = dt.DiscreteModel(b=[0.1], a=[1.0, -1.0], d=10, Ts=0.1)
+    >>> G.step_response(14).round(4).tolist()[9:]
+    [0.0, 0.0, 0.1, 0.2, 0.3]
+    >>> G.dcgain()
+    inf
+
+    The coefficients are normalised so that ``a[0] = 1``:
+
+    >>> dt.DiscreteModel(b=[0.2], a=[2.0, -1.8], d=0, Ts=1.0)
+    DiscreteModel(b=[0.1], a=[1, -0.9], d=0, Ts=1)
     """
 
     b: np.ndarray
@@ -99,11 +142,59 @@ class DiscreteModel:
         return self.b.sum() / s
 
     def freqresp(self, w):
-        """Frequency response at ``z = e^(j w Ts)``, ``w`` in rad/s."""
+        """Frequency response ``z^-(d+1) B/A`` at ``z = e^(j w Ts)``, dead time included.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies in rad/s, ``0 <= w <= pi/Ts`` is the useful
+            range (above the Nyquist frequency the response repeats).
+
+        Returns
+        -------
+        complex ndarray
+            One value per frequency.
+
+        Examples
+        --------
+        The ZOH model of ``e^(-0.5 s)/(s + 1)`` keeps the static gain 1 and,
+        at 1 rad/s, nearly the continuous gain ``1/sqrt(2)``; its phase lags
+        that of the continuous plant by about half a sample (the hold).
+
+        >>> import numpy as np, deadtime as dt
+        >>> G = dt.c2d(dt.fopdt(1.0, 1.0, 0.5), 0.1)
+        >>> print(np.round(np.abs(G.freqresp([0.0, 1.0])), 4))
+        [1.     0.7074]
+        >>> print(f"{np.angle(G.freqresp(1.0)):.4f} vs {-np.pi / 4 - 0.5 - 0.05:.4f}")
+        -1.3362 vs -1.3354
+        """
         return evaluate_z(self.num, self.a, w, self.Ts)
 
     def step_response(self, n):
-        """The first ``n`` samples of the unit step response, y(0) ... y(n-1)."""
+        """The first ``n`` samples of the unit step response, y(0) ... y(n-1).
+
+        The step ``u(k) = 1`` for ``k >= 0`` is applied to the model at rest;
+        the first ``d + 1`` samples are zero.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples, ``>= 0``.
+
+        Returns
+        -------
+        ndarray
+            ``y(0), ..., y(n-1)``.
+
+        Examples
+        --------
+        For a FOPDT sampled with a ZOH the step response after the dead time
+        is ``1 - e^(-k Ts/T)``, here ``1 - e^(-0.1) = 0.0952`` after one sample:
+
+        >>> import deadtime as dt
+        >>> dt.c2d(dt.fopdt(1.0, 1.0, 0.5), 0.1).step_response(8).round(4).tolist()
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0952, 0.1813]
+        """
         from scipy.signal import lfilter
 
         return lfilter(self.num, self.a, np.ones(int(n)))
@@ -114,10 +205,36 @@ class DiscreteModel:
 
     @classmethod
     def from_tf(cls, tf):
-        """Build from a discrete SISO python-control ``TransferFunction``.
+        """Build the model of eq. 2.27 from a discrete SISO python-control ``TransferFunction``.
 
         The transfer function must be strictly proper in ``z`` (at least one
         sample of delay), as the convention ``y(k) = z^-d B u(k-1)`` requires.
+        The relative degree minus one becomes ``d``.
+
+        Parameters
+        ----------
+        tf : control.TransferFunction
+            Discrete (``tf.dt`` a sampling period in seconds), SISO, non-zero
+            and strictly proper in ``z``.
+
+        Returns
+        -------
+        DiscreteModel
+
+        Raises
+        ------
+        TypeError
+            If ``tf`` is not a python-control transfer function.
+        ValueError
+            If it is continuous, not SISO, zero or not strictly proper.
+
+        Examples
+        --------
+        ``0.1/(z^3 - z^2)`` is ``z^-3 0.1/(1 - z^-1)``: relative degree 3, so ``d = 2``.
+
+        >>> import control, deadtime as dt
+        >>> dt.DiscreteModel.from_tf(control.tf([0.1], [1.0, -1.0, 0.0, 0.0], 0.1))
+        DiscreteModel(b=[0.1], a=[1, -1], d=2, Ts=0.1)
         """
         import control
 
@@ -125,7 +242,7 @@ class DiscreteModel:
             raise TypeError(f"expected a control.TransferFunction, got {type(tf).__name__}")
         if tf.ninputs != 1 or tf.noutputs != 1:
             raise ValueError("only SISO transfer functions are supported")
-        if tf.dt in (0, None, True) or tf.dt is False:
+        if tf.dt is None or isinstance(tf.dt, bool) or tf.dt == 0:    # (1.0 == True: test bools by type)
             raise ValueError(f"expected a discrete transfer function with a sampling period, got dt={tf.dt}")
         if not np.any(tf.num[0][0]):
             raise ValueError("the transfer function is zero")
@@ -145,7 +262,16 @@ class DiscreteModel:
 
 
 def zoh_state_space(plant, Ts):
-    """Matrices of the exact ZOH sampling of a plant with dead time.
+    """Matrices of the exact ZOH sampling of a plant with dead time, in state space.
+
+    The dead time is split as ``L = m*Ts + theta`` with ``0 <= theta < Ts``.
+    Inside one sampling period the held input switches from ``u(k-m-1)`` to
+    ``u(k-m)`` at ``t = k*Ts + theta``, so the state update sees two held
+    values, weighted by the integral of ``e^(A t) B`` over the two parts of
+    the period (``Gamma1`` over the first ``theta`` seconds, ``Gamma0`` over
+    the remaining ``Ts - theta``). This is the state-space form of the
+    modified z-transform that :func:`c2d` turns into the polynomials of
+    eq. 2.27; :func:`deadtime.simulate` propagates the plant with it.
 
     Returns ``(Phi, Gamma0, Gamma1, C, D, m, theta)`` such that, with ``v(k) = u(k-m)``,
 
@@ -154,6 +280,44 @@ def zoh_state_space(plant, Ts):
         y(k)   = C x(k) + D v(k-1)    if theta > 0
 
     where ``L = m*Ts + theta``. ``y(k)`` is the plant output at ``t = k*Ts``.
+
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str
+        The continuous plant (a string is read by :func:`deadtime.parse_plant`).
+        The state-space realization is scipy's ``tf2ss`` of its rational part.
+    Ts : float
+        Sampling period in seconds, ``> 0``.
+
+    Returns
+    -------
+    Phi : ndarray (n, n)
+        ``e^(A Ts)``.
+    Gamma0, Gamma1 : ndarray (n, 1)
+        Input matrices of ``v(k)`` and ``v(k-1)`` (``Gamma1`` is zero when ``theta == 0``).
+    C : ndarray (1, n)
+        Output matrix.
+    D : float
+        Direct feedthrough of the rational part.
+    m : int
+        Whole samples of dead time.
+    theta : float
+        Remaining fraction of the dead time in seconds, ``0 <= theta < Ts``
+        (a delay within ``1e-9 Ts`` of a multiple of ``Ts`` counts as a multiple).
+
+    Examples
+    --------
+    ``e^(-0.25 s)/(s + 1)`` at ``Ts = 0.1`` s: ``m = 2`` whole samples and
+    ``theta = 0.05`` s. ``Phi = e^(-Ts) = 0.904837``, the hold over the late
+    part gives ``Gamma0 = 1 - e^(-0.05)`` and the early part
+    ``Gamma1 = e^(-0.05) (1 - e^(-0.05))``; they add up to ``1 - e^(-Ts)``.
+
+    >>> import deadtime as dt
+    >>> Phi, G0, G1, C, D, m, theta = dt.zoh_state_space(dt.fopdt(1.0, 1.0, 0.25), 0.1)
+    >>> m, round(theta, 12)
+    (2, 0.05)
+    >>> print(f"{Phi[0, 0]:.6f} {G0[0, 0]:.6f} {G1[0, 0]:.6f} {G0[0, 0] + G1[0, 0]:.6f}")
+    0.904837 0.048771 0.046392 0.095163
     """
     P = as_delayed_tf(plant)
     Ts = check_sampling_period(Ts)
@@ -192,7 +356,14 @@ def zoh_state_space(plant, Ts):
 
 
 def c2d(plant, Ts):
-    """Exact zero-order-hold discretization of a plant with dead time.
+    """Exact zero-order-hold discretization of a plant with dead time, in the form of eq. 2.27.
+
+    The denominator ``A(z^-1)`` has the poles ``e^(p Ts)`` of the continuous
+    poles ``p``; the numerator comes from the Markov parameters of the exact
+    sampled system (:func:`zoh_state_space`). When the dead time is not a
+    multiple of ``Ts`` (``L = m Ts + theta``, ``theta > 0``), ``B`` gets one
+    extra coefficient (modified z-transform) and ``d = m``. A plant with
+    direct feedthrough needs at least one whole sample of dead time.
 
     Parameters
     ----------
@@ -200,19 +371,34 @@ def c2d(plant, Ts):
         The continuous plant (a python-control transfer function has no delay;
         a string is read by :func:`deadtime.parse_plant`).
     Ts : float
-        Sampling period (seconds).
+        Sampling period (seconds), ``> 0``.
 
     Returns
     -------
     DiscreteModel
         ``A(z^-1) y(k) = z^-d B(z^-1) u(k-1)`` (thesis eq. 2.27).
 
+    Raises
+    ------
+    ValueError
+        If the plant has direct feedthrough and less than one sample of dead time.
+
     Examples
     --------
     >>> from deadtime import ipdt
-    >>> G = c2d(ipdt(1.0, 1.0), 0.1)        # e^-s/s  ->  0.1 z^-10/(z - 1)
+    >>> G = c2d(ipdt(1.0, 1.0), 0.1)        # e^-s/s  ->  0.1 z^-10/(z - 1), eq. 3.30
     >>> G.d, G.b.round(12).tolist(), G.a.tolist()
     (10, [0.1], [1.0, -1.0])
+
+    A fractional dead time (0.25 s = 2.5 samples) adds a coefficient to ``B``;
+    the pole is ``e^(-Ts/T)`` and the static gain stays 1:
+
+    >>> from deadtime import fopdt
+    >>> G = c2d(fopdt(1.0, 1.0, 0.25), 0.1)
+    >>> G
+    DiscreteModel(b=[0.0487706, 0.046392], a=[1, -0.904837], d=2, Ts=0.1)
+    >>> print(f"{G.dcgain():.6f}")
+    1.000000
     """
     P = as_delayed_tf(plant)
     Phi, G0, G1, C, D, m, theta = zoh_state_space(P, Ts)
@@ -262,12 +448,20 @@ def as_discrete_model(model, Ts=None):
     model : DiscreteModel, DelayedTF, control.TransferFunction or str
         The model; a continuous one is discretized with :func:`c2d`.
     Ts : float, optional
-        Sampling period: required for a continuous model; for a discrete
-        one it must agree with the model's.
+        Sampling period in seconds: required for a continuous model; for a
+        discrete one it may be omitted, and if given it must agree with the
+        model's.
 
     Returns
     -------
     DiscreteModel
+        ``model`` itself when it is already discrete.
+
+    Raises
+    ------
+    ValueError
+        If ``Ts`` is missing for a continuous model or differs from a
+        discrete model's.
 
     Examples
     --------

@@ -41,11 +41,31 @@ _KINDS = ("stable", "integrating", "unstable")
 
 @dataclass(frozen=True)
 class FirstOrderModel:
-    """A first-order model with dead time, read from a plant.
+    """A first-order model with dead time: the three models of the T0 design (section 2.1.3).
 
     ``kind`` is ``"stable"`` (``K_G e^{-Ls}/(sT + 1)``), ``"integrating"``
     (``K_G e^{-Ls}/s``, ``T`` is ``nan``) or ``"unstable"``
-    (``K_G e^{-Ls}/(sT - 1)``).
+    (``K_G e^{-Ls}/(sT - 1)``). Usually obtained from a plant with
+    :func:`first_order_model`; the fields are not checked here.
+
+    Parameters
+    ----------
+    kind : {"stable", "integrating", "unstable"}
+        Which of the three models.
+    K : float
+        The gain ``K_G`` (for the integrating model, the slope per unit input, 1/s).
+    T : float
+        Time constant in seconds, ``> 0``; ``nan`` for the integrating model.
+    L : float
+        Dead time ``L_n`` in seconds, ``>= 0``.
+
+    Examples
+    --------
+    >>> m = FirstOrderModel("unstable", 1.0, 1.0, 0.4)    # the unstable plant of Fig. 6
+    >>> print(m.plant())
+    1/(s - 1) * exp(-0.4*s)
+    >>> print(m.fast_model())
+    1/(s - 1)
     """
 
     kind: str
@@ -68,15 +88,43 @@ class FirstOrderModel:
 
 
 def first_order_model(plant, *, name="plant"):
-    """Recognise a first-order model with dead time and return its parameters.
+    """Recognise a first-order model with dead time and return its parameters ``K_G``, ``T``, ``L``.
 
     The kind (stable, integrating, unstable) is read from the pole of the
-    model; anything that is not ``b e^{-Ls}/(s - p)`` is refused.
+    model: ``b e^{-Ls}/(s - p)`` is stable for ``p < 0`` (``T = -1/p``,
+    ``K_G = b T``), integrating for ``p = 0`` (``K_G = b``) and unstable for
+    ``p > 0`` (``T = 1/p``, written ``K_G e^{-Ls}/(sT - 1)``). Anything else
+    (a zero, a second pole) is refused: reduce the plant to such a model
+    first.
 
+    Parameters
+    ----------
+    plant : DelayedTF, control.TransferFunction or str
+        The model, of the form ``b e^{-Ls}/(s - p)`` up to scaling.
+    name : str, optional
+        How the error message names it.
+
+    Returns
+    -------
+    FirstOrderModel
+
+    Raises
+    ------
+    ValueError
+        If the plant is not first order with a constant numerator.
+
+    Examples
+    --------
     >>> first_order_model("2*exp(-3*s)/(4*s + 1)")
     FirstOrderModel(kind='stable', K=2.0, T=4.0, L=3.0)
     >>> first_order_model("exp(-s)/s").kind
     'integrating'
+    >>> first_order_model("exp(-0.4*s)/(s - 1)")
+    FirstOrderModel(kind='unstable', K=1.0, T=1.0, L=0.4)
+    >>> first_order_model("1/(s + 1)^2", name="G")
+    Traceback (most recent call last):
+        ...
+    ValueError: G must be a first-order model with dead time, K e^(-Ls)/(sT + 1), K e^(-Ls)/s or K e^(-Ls)/(sT - 1); got 1/(s^2 + 2*s + 1) (numerator degree 0, denominator degree 2)
     """
     P = as_delayed_tf(plant)
     if P.num.size != 1 or P.den.size != 2:
@@ -216,7 +264,33 @@ def _rhp_zero_count(Q, a, b, scale):
 
 
 class FSPDesign:
-    """A filtered Smith predictor designed by the T0 rule (see :func:`fsp_tuning`).
+    """A filtered Smith predictor designed by the T0 rule: the blocks of Fig. 4 and the equivalent controller of eq. 2.12.
+
+    Build it with :func:`fsp_tuning`, which computes every field from the
+    model and ``T0``; the constructor only stores them. The object answers
+    two questions: how the continuous design looks in the frequency domain
+    (:meth:`freqresp` is ``C_eq(jw)`` of eq. 2.12, so
+    :func:`deadtime.margins` works on it), and how it is implemented
+    (:meth:`controller` gives the discrete FSP of Fig. 3).
+
+    Parameters
+    ----------
+    model : FirstOrderModel
+        The first-order model the design uses.
+    T0 : float
+        Desired closed-loop time constant (seconds, ``> 0``).
+    K, tau_i : float
+        Gain and integral time (seconds) of the primary controller
+        (eq. 2.8); ``tau_i = inf`` makes it a P controller.
+    beta, Tf : float
+        Zero and pole time constants (seconds) of the robustness filter
+        ``F_r = (1 + beta s)/(1 + s Tf)`` (eqs. 2.9-2.10).
+    Tr : float or None
+        Zero time constant (seconds) of the reference filter (eq. 2.11), or
+        None for ``F = 1``.
+    beta_rule : {"exact", "pade", "manual"}
+        How ``beta`` was obtained; :meth:`controller` redesigns ``F_r`` for
+        the sampled model only when it is ``"exact"``.
 
     Attributes
     ----------
@@ -235,6 +309,20 @@ class FSPDesign:
     dt : float
         Always 0 (a continuous design, python-control's convention), so that
         :func:`deadtime.margins` treats ``freqresp`` as a continuous controller.
+
+    Examples
+    --------
+    The IPDT ``e^-s/s`` with ``T0 = 1`` s: a P controller ``K = 1/(T0 K_G) = 1``
+    and ``F_r = (1 + 3s)/(1 + s)`` (``beta = 2 T0 + L``). The equivalent
+    controller has integral action, so a load step leaves no offset (Fig. 15):
+    at low frequency ``w |C_eq(jw)|`` tends to ``1/3.5`` (a series expansion of
+    eq. 2.12 around ``s = 0``).
+
+    >>> d = fsp_tuning("exp(-s)/s", T0=1.0)
+    >>> d
+    FSPDesign(integrating, T0=1: K=1, tau_i=inf, F_r=(1+3s)/(1+1s) [beta exact], Tr=None)
+    >>> print(f"{1e-3 * abs(d.freqresp(1e-3)):.4f} {1 / 3.5:.4f}")
+    0.2857 0.2857
     """
 
     dt = 0.0
@@ -251,33 +339,149 @@ class FSPDesign:
 
     # ----------------------------------------------------------- the blocks
     def primary(self, s):
-        """``C_FSP(s)`` at complex ``s``."""
+        """The primary controller ``C_FSP(s) = K (1 + s tau_i)/(s tau_i)`` (eq. 2.8) at complex ``s``.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Points of the complex plane (``s = jw`` for a frequency response).
+
+        Returns
+        -------
+        complex ndarray of the shape of ``s``
+            The constant ``K`` for the integrating case (``tau_i = inf``).
+
+        Examples
+        --------
+        Stable case ``e^(-0.5 s)/(s + 1)``, ``T0 = 0.5`` s: ``tau_i = T = 1`` s and
+        ``K = T/(T0 K_G) = 2``, so ``C_FSP(j) = 2 (1 + j)/j = 2 - 2j``.
+
+        >>> d = fsp_tuning("exp(-0.5*s)/(s + 1)", T0=0.5)
+        >>> complex(d.primary(1j))
+        (2-2j)
+        """
         s = np.asarray(s, dtype=complex)
         if np.isinf(self.tau_i):
             return np.full(s.shape, self.K, dtype=complex)
         return self.K * (1 + s * self.tau_i) / (s * self.tau_i)
 
     def robustness_filter(self, s):
-        """``F_r(s)`` at complex ``s``."""
+        """The robustness filter ``F_r(s) = (1 + beta s)/(1 + s Tf)`` (eqs. 2.9-2.10) at complex ``s``.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Points of the complex plane.
+
+        Returns
+        -------
+        complex ndarray of the shape of ``s``
+
+        Examples
+        --------
+        Unit static gain, and the gain ``beta/Tf`` at high frequency:
+
+        >>> d = fsp_tuning("exp(-s)/s", T0=1.0)
+        >>> complex(d.robustness_filter(0.0)), round(abs(complex(d.robustness_filter(1e6j))), 4)
+        ((1+0j), 3.0)
+        """
         s = np.asarray(s, dtype=complex)
         return (1 + self.beta * s) / (1 + self.Tf * s)
 
     def reference_filter(self, s):
-        """``F(s) = (1 + s Tr)/(1 + s tau_i)`` (eq. 2.11) at complex ``s``; 1 unless the model is unstable."""
+        """The reference filter ``F(s) = (1 + s Tr)/(1 + s tau_i)`` (eq. 2.11) at complex ``s``; 1 unless the model is unstable.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Points of the complex plane.
+
+        Returns
+        -------
+        complex ndarray of the shape of ``s``
+
+        Examples
+        --------
+        For ``e^(-0.4 s)/(s - 1)`` and ``T0 = 1`` s, ``tau_i = T0 (2 + T0/T) = 3`` s
+        and ``Tr = T0``, so ``F(j/3) = (1 + j/3)/(1 + j)``:
+
+        >>> d = fsp_tuning("exp(-0.4*s)/(s - 1)", T0=1.0)
+        >>> d.tau_i, d.Tr
+        (3.0, 1.0)
+        >>> print(f"{abs(complex(d.reference_filter(1j / 3))):.4f}")
+        0.7454
+        """
         return lead_lag(s, self.Tr, self.tau_i)
 
     def equivalent(self, s):
-        """``C_eq(s)`` of eq. (2.12) at complex ``s``, exact dead time."""
+        """The equivalent controller ``C_eq(s) = C_FSP F_r / (1 + C_FSP G_n [1 - e^{-Ls} F_r])`` (eq. 2.12) at complex ``s``.
+
+        Exact dead time (no Padé approximation, unlike the PID of eq. 2.17).
+        With it the FSP loop is the one-degree-of-freedom loop ``C_eq P``
+        behind the reference filter ``F_eq`` of Fig. 5.
+
+        Parameters
+        ----------
+        s : complex or array_like
+            Points of the complex plane.
+
+        Returns
+        -------
+        complex ndarray of the shape of ``s``
+
+        Examples
+        --------
+        >>> d = fsp_tuning("exp(-s)/s", T0=1.0)
+        >>> print(f"{abs(complex(d.equivalent(0.5))):.4f}")
+        1.7038
+        """
         s = np.asarray(s, dtype=complex)
         n, a, b = self._polys()
         return np.polyval(n, s) / (np.polyval(a, s) + np.polyval(b, s) * np.exp(-self.model.L * s))
 
     def freqresp(self, w):
-        """``C_eq(jw)`` (eq. 2.12), ``w`` in rad/s: the feedback part of the equivalent 2DOF loop."""
+        """Frequency response ``C_eq(jw)`` (eq. 2.12): the feedback part of the equivalent 2DOF loop of Fig. 5.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies in rad/s.
+
+        Returns
+        -------
+        complex ndarray of the shape of ``w``
+
+        Examples
+        --------
+        The FSP of an IPDT has integral action (``w |C_eq|`` constant at low frequency):
+
+        >>> d = fsp_tuning("exp(-s)/s", T0=1.0)
+        >>> print([f"{w * abs(d.freqresp(w)):.4f}" for w in (1e-3, 1e-2)])
+        ['0.2857', '0.2858']
+        """
         return self.equivalent(1j * np.asarray(w, dtype=float))
 
     def reference_equivalent(self, w):
-        """``F_eq(jw) = F(jw)/F_r(jw)``, the equivalent reference filter of Fig. 5."""
+        """Frequency response of the equivalent reference filter ``F_eq(jw) = F(jw)/F_r(jw)`` (eq. 2.12, Fig. 5).
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies in rad/s.
+
+        Returns
+        -------
+        complex ndarray of the shape of ``w``
+
+        Examples
+        --------
+        For the IPDT design ``F = 1`` and ``F_r = (1 + 3s)/(1 + s)``, so at 1 rad/s
+        ``F_eq = (1 + j)/(1 + 3j) = 0.4 - 0.2j``:
+
+        >>> d = fsp_tuning("exp(-s)/s", T0=1.0)
+        >>> print(np.round(d.reference_equivalent([0.0, 1.0]), 4))
+        [1. +0.j  0.4-0.2j]
+        """
         s = 1j * np.asarray(w, dtype=float)
         return self.reference_filter(s) / self.robustness_filter(s)
 
@@ -333,10 +537,36 @@ class FSPDesign:
     def controller(self, Ts, antiwindup=None, *, limits=None, mapping=None):
         """The discrete FSP of Fig. 3 for :func:`deadtime.simulate` (see :meth:`FilteredSmithPredictor.from_design`).
 
-        ``antiwindup`` ("IA", "ER", "RG" or None) and ``limits`` are those of
-        :class:`deadtime.FilteredSmithPredictor`; ``mapping`` is a
-        :class:`deadtime.ConstraintMapping` or an integer ``N``, which builds
-        one on the design's model sampled with ``Ts`` (horizon ``N``).
+        The design is redone for the ZOH model of the first-order model, with
+        the closed-loop pole at ``e^{-Ts/T0}``.
+
+        Parameters
+        ----------
+        Ts : float
+            Sampling period in seconds, ``> 0`` (small against ``T0`` and ``L``
+            for the discrete loop to behave like the continuous design).
+        antiwindup : {None, "IA", "ER", "RG"}, optional
+            Anti-windup scheme of the primary controller (section 2.3), as in
+            :class:`deadtime.FilteredSmithPredictor`.
+        limits : Limits, optional
+            Limits the controller enforces itself (``u``, ``du``; ``y`` with a mapping).
+        mapping : ConstraintMapping or int, optional
+            Constraint mapping of the output limits (section 3.2.1); an integer
+            ``N`` builds one on the design's model sampled with ``Ts``
+            (horizon ``N``).
+
+        Returns
+        -------
+        FilteredSmithPredictor
+            With the design stored as its ``design`` attribute.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> d = fsp_tuning("exp(-s)/s", T0=1.0)
+        >>> fsp = d.controller(0.1, "ER", limits=dt.Limits(u=(-1.0, 1.0), y=(0.0, 1.1)), mapping=9)
+        >>> fsp, fsp.mapping
+        (FilteredSmithPredictor(d=10, Ts=0.1, antiwindup='ER'), ConstraintMapping(N=9, d=10, Ts=0.1))
         """
         if mapping is not None and not hasattr(mapping, "bounds"):
             mapping = ConstraintMapping(self.model.plant(), mapping, Ts=Ts)

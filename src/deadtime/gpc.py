@@ -48,7 +48,37 @@ _SOLVERS = ("daqp", "quadprog", "cvxpy")
 
 
 class QPInfeasible(RuntimeWarning):
-    """The constrained GPC problem had no solution at some sample (see :class:`GPC`)."""
+    """Warning: the constrained GPC problem (eq. 2.44) had no solution at some sample (see :class:`GPC`).
+
+    Hard output limits can be impossible to meet, e.g. when the dead time,
+    the increment limits or a modelling error leave no sequence of moves
+    that keeps every predicted output inside them. The controller then
+    warns once per run, counts the samples in ``infeasible`` and applies the
+    move of the same QP without the output limits. The usual remedies are a
+    longer horizon, a larger ``lam`` or soft output limits (``soft_y``).
+
+    Parameters
+    ----------
+    *args : object
+        As for any warning: the message, which names the sample and its time.
+    **kwargs
+        None are accepted (the constructor is the built-in warning's).
+
+    Examples
+    --------
+    From rest, the output of ``e^-s/s`` cannot be at 0.5 one sample after the
+    dead time with increments of at most 0.1 (that would need ``du >= 5``):
+
+    >>> import warnings, deadtime as dt
+    >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1, limits=dt.Limits(du=(-0.1, 0.1), y=(0.5, 1.0)))
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     u = g.compute(1.0, 0.0)
+    >>> caught[0].category is QPInfeasible, g.infeasible, g.last_status
+    (True, 1, 'infeasible')
+    >>> print(f"{u:.4f}")      # the move without the output limits: on du_max
+    0.1000
+    """
 
 
 # -------------------------------------------------------------- polynomials
@@ -65,11 +95,34 @@ def _weights(name, value, n, allow_zero):
 
 
 def diophantine(a, j):
-    """``E_j``, ``F_j`` of ``1 = A~ E_j + z^-j F_j`` with ``A~ = Delta A`` (eq. 2.29).
+    """Solve the Diophantine equation ``1 = A~ E_j + z^-j F_j`` with ``A~ = Delta A`` (eq. 2.29).
 
-    ``a`` holds the coefficients of ``A(z^-1)`` (``a[0] = 1``), ``j >= 1``.
-    Returns ``(E_j, F_j)`` in ascending powers of ``z^-1``: ``E_j`` of degree
-    ``j - 1`` (the first ``j`` terms of ``1/A~``) and ``F_j`` of degree ``na``.
+    ``E_j`` is the quotient and ``z^-j F_j`` the remainder of the long
+    division of 1 by ``A~(z^-1) = (1 - z^-1) A(z^-1)``, stopped after ``j``
+    terms. In the GPC they split the ``j``-step-ahead prediction (eqs.
+    2.30-2.32): ``F_j`` weighs the measured outputs ``y(k), y(k-1), ...``
+    and ``G_j = E_j B`` the increments of the control.
+
+    Parameters
+    ----------
+    a : array_like
+        Coefficients ``1, a_1, ..., a_na`` of ``A(z^-1)`` (``a[0] = 1``).
+    j : int
+        Prediction step, ``j >= 1``.
+
+    Returns
+    -------
+    E_j : ndarray
+        ``j`` coefficients (degree ``j - 1``), ascending powers of ``z^-1``:
+        the first ``j`` terms of ``1/A~``.
+    F_j : ndarray
+        ``na + 1`` coefficients (degree ``na``), ascending powers of ``z^-1``.
+
+    Examples
+    --------
+    With ``A = 1 - 0.9 z^-1``, ``A~ = 1 - 1.9 z^-1 + 0.9 z^-2``, and
+    ``(1 + 1.9 z^-1) A~ = 1 - 2.71 z^-2 + 1.71 z^-3``, so that
+    ``y_hat(k+2) = 2.71 y(k) - 1.71 y(k-1) + ...``:
 
     >>> E, F = diophantine([1.0, -0.9], 2)       # A = 1 - 0.9 z^-1
     >>> E.round(6).tolist(), F.round(6).tolist()
@@ -90,7 +143,15 @@ def diophantine(a, j):
 
 # ---------------------------------------------------------------------- GPC
 class GPC(DiscreteController):
-    """Generalized predictive controller for a model with dead time.
+    """Generalized predictive controller (GPC) for a model with dead time (section 2.2.5).
+
+    At each sample the controller predicts ``y(k+d+1) ... y(k+d+N)`` with
+    the CARIMA model (eq. 2.27), ``y_hat = G du + f`` (eq. 2.34), chooses the
+    ``Nu`` future increments that minimise the cost of eq. 2.26 and applies
+    only the first (receding horizon, eq. 2.39). Without limits this is a
+    fixed linear law (eq. 2.38); with ``limits`` a QP (eq. 2.44) is solved at
+    every sample. Because the increments are weighted and the model has the
+    ``Delta`` of the noise, the law has integral action.
 
     Parameters
     ----------
@@ -137,6 +198,28 @@ class GPC(DiscreteController):
         QP without the output limits; if that also fails (it cannot when
         ``u(k-1)`` is inside the magnitude limits), the unconstrained move
         clipped to the increment and magnitude limits.
+
+    Examples
+    --------
+    The fast GPC of section 3.2.2 for ``e^-s/s`` at 0.1 s (eq. 3.30):
+    ``N = 9``, ``Nu = 1``, ``lambda = 5``. The step response of the model is
+    ``g_i = 0.1 i``, so from rest the first move for a unit reference is
+    ``sum g_i / (sum g_i^2 + lambda) = 4.5/7.85`` (eq. 2.38):
+
+    >>> import deadtime as dt
+    >>> g = dt.GPC("exp(-s)/s", N=9, Nu=1, lam=5.0, Ts=0.1)
+    >>> g
+    GPC(N=9, Nu=1, lam=5, d=10, Ts=0.1)
+    >>> g.G[:, 0].round(3).tolist()
+    [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+    >>> print(f"{g.compute(1.0, 0.0):.4f} {4.5 / 7.85:.4f}")
+    0.5732 0.5732
+
+    With an increment limit of 0.1 the QP puts the first move on it:
+
+    >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1, limits=dt.Limits(du=(-0.1, 0.1)))
+    >>> print(f"{g.compute(1.0, 0.0):.4f}", g.active_limit)
+    0.1000 du_max
     """
 
     def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, limits=None, soft_y=None, solver="daqp", Ts=None):
@@ -211,11 +294,63 @@ class GPC(DiscreteController):
 
     # ------------------------------------------------------- predictions
     def free_response(self, y_hist, du_hist):
-        """Free response ``f`` from ``y_1 = [y(k), ..., y(k-na)]`` and ``u_1 = [du(k-1), ..., du(k-d-nb)]``."""
+        """The free response ``f = S y_1 + F u_1`` (eqs. 2.34 and 5.36): the predictions if the control is held.
+
+        ``f`` holds ``y_hat(k+d+1) ... y_hat(k+d+N)`` with all future increments
+        zero (section 2.2.3), from the measured outputs and the past increments.
+
+        Parameters
+        ----------
+        y_hist : array_like, length ``na + 1``
+            ``y_1 = [y(k), ..., y(k-na)]``, newest first.
+        du_hist : array_like, length ``d + nb``
+            ``u_1 = [du(k-1), ..., du(k-d-nb)]``, newest first.
+
+        Returns
+        -------
+        ndarray, length ``N``
+
+        Examples
+        --------
+        For ``e^-s/s`` the free response extrapolates the measured slope (here
+        0.1 per sample) and adds the effect of the past increment
+        ``du(k-1) = 0.1``, which reaches the output at ``k + 10``:
+        ``y_hat(k+11) = 1 + 11 * 0.1 + 2 * 0.01 = 2.12``.
+
+        >>> import numpy as np, deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1)
+        >>> u1 = np.zeros(10); u1[0] = 0.1
+        >>> g.free_response([1.0, 0.9], u1).round(4).tolist()[:3]
+        [2.12, 2.23, 2.34]
+        """
         return self.S @ np.asarray(y_hist, dtype=float) + self.F @ np.asarray(du_hist, dtype=float)
 
     def free_response_diophantine(self, y_hist, du_hist):
-        """The same free response computed from the Diophantine equations (eqs. 2.29-2.32)."""
+        """The free response ``f`` computed from the Diophantine equations (eqs. 2.29-2.32), to check :meth:`free_response`.
+
+        For each ``j = d + i`` it forms ``F_j y(k)`` plus the part of
+        ``G_j = E_j B`` that multiplies past increments (the ``G'`` of eq. 2.33).
+
+        Parameters
+        ----------
+        y_hist : array_like, length ``na + 1``
+            ``[y(k), ..., y(k-na)]``, newest first.
+        du_hist : array_like, length ``d + nb``
+            ``[du(k-1), ..., du(k-d-nb)]``, newest first.
+
+        Returns
+        -------
+        ndarray, length ``N``
+            Equal to :meth:`free_response` up to rounding.
+
+        Examples
+        --------
+        >>> import numpy as np, deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1)
+        >>> u1 = np.zeros(10); u1[0] = 0.1
+        >>> bool(np.allclose(g.free_response_diophantine([1.0, 0.9], u1), g.free_response([1.0, 0.9], u1)))
+        True
+        """
         m = self.model
         y_hist = np.asarray(y_hist, dtype=float)
         du_hist = np.asarray(du_hist, dtype=float)
@@ -232,7 +367,32 @@ class GPC(DiscreteController):
         return f
 
     def predict(self, du_future, y_hist, du_hist):
-        """``y_hat = G du + f`` (eq. 2.34)."""
+        """The predicted outputs ``y_hat = G du + f`` (eq. 2.34): forced plus free response.
+
+        Parameters
+        ----------
+        du_future : array_like, length ``Nu``
+            The future increments ``du(k), ..., du(k+Nu-1)``; later ones are zero.
+        y_hist : array_like, length ``na + 1``
+            ``[y(k), ..., y(k-na)]``, newest first.
+        du_hist : array_like, length ``d + nb``
+            ``[du(k-1), ..., du(k-d-nb)]``, newest first.
+
+        Returns
+        -------
+        ndarray, length ``N``
+            ``y_hat(k+d+1), ..., y_hat(k+d+N)``.
+
+        Examples
+        --------
+        From rest, two increments of 0.1 on ``e^-s/s`` (``Nu = 2``): the output
+        ramps with slope 0.01, then 0.02 per sample.
+
+        >>> import numpy as np, deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, Nu=2, lam=5.0, Ts=0.1)
+        >>> g.predict([0.1, 0.1], [0.0, 0.0], np.zeros(10)).round(4).tolist()[:4]
+        [0.01, 0.03, 0.05, 0.07]
+        """
         return self.G @ np.asarray(du_future, dtype=float) + self.free_response(y_hist, du_hist)
 
     # ---------------------------------------------------------------- QP
@@ -240,8 +400,46 @@ class GPC(DiscreteController):
         """The QP of eq. 2.44 for the current sample: ``(H, q, A, lower, upper, n_slack)``.
 
         ``min 1/2 x' H x + q' x  s.t.  lower <= A x <= upper``, ``x = [du; eps]``
-        (``eps`` only with ``soft_y``). Rows of ``A`` with both bounds infinite are
+        (``eps`` only with ``soft_y``). ``H`` and ``q`` are those of eq. 2.37
+        (the constant ``f_0`` is dropped); the rows of ``A`` are the
+        increment, magnitude and output constraints of eqs. 2.41-2.43,
+        written two-sided. Rows of ``A`` with both bounds infinite are
         left out. ``limits`` replaces the controller's own for this call.
+
+        Parameters
+        ----------
+        f : ndarray, length ``N``
+            Free response (:meth:`free_response`).
+        r : float or array_like of length ``N``
+            Reference over the horizon (a number: constant).
+        u_prev : float
+            The control applied at the last sample, ``u(k-1)``.
+        limits : Limits, optional
+            Constraints for this call; default the controller's own.
+
+        Returns
+        -------
+        H : ndarray
+            Hessian, ``(Nu + n_slack)`` square.
+        q : ndarray
+            Linear term.
+        A : ndarray
+            Constraint matrix.
+        lower, upper : ndarray
+            Bounds of ``A x`` (``±inf`` allowed).
+        n_slack : int
+            1 when the output limits are soft (``soft_y``), else 0.
+
+        Examples
+        --------
+        For ``e^-s/s`` from rest with ``N = 9``, ``lambda = 5``:
+        ``H = 2 (sum g_i^2 + lambda) = 15.7`` and ``q = -2 sum g_i = -9``:
+
+        >>> import numpy as np, deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1, limits=dt.Limits(du=(-0.1, 0.1)))
+        >>> H, q, A, lo, hi, ns = g.qp_data(np.zeros(9), 1.0, 0.0)
+        >>> print(np.round(H, 4), np.round(q, 4), A, lo, hi, ns)
+        [[15.7]] [-9.] [[1.]] [-0.1] [0.1] 0
         """
         N, Nu = self.N, self.Nu
         G = self.G
@@ -290,7 +488,32 @@ class GPC(DiscreteController):
         return H, q, A, lower, upper, ns
 
     def qp_problem(self, f, r, u_prev, limits=None):
-        """The same QP as a cvxpy problem, written the way the lesson reads it; returns ``(problem, du)``."""
+        """The QP of eq. 2.44 as a cvxpy problem, written the way the lesson reads it; returns ``(problem, du)``.
+
+        The cost is eq. 2.26 with ``y_hat = G du + f`` (eq. 2.34) and the
+        constraints are those of eq. 2.40, on ``du``, on
+        ``u = u(k-1) + cumsum(du)`` and on ``y_hat`` (softened by a slack with
+        ``soft_y``). Slower than :meth:`qp_data` with DAQP; for teaching and
+        cross-checks.
+
+        Parameters
+        ----------
+        f : ndarray, length ``N``
+            Free response.
+        r : float or array_like of length ``N``
+            Reference over the horizon.
+        u_prev : float
+            ``u(k-1)``.
+        limits : Limits, optional
+            Constraints for this call; default the controller's own.
+
+        Returns
+        -------
+        problem : cvxpy.Problem
+            Not yet solved.
+        du : cvxpy.Variable
+            The ``Nu`` increments (``du.value`` after ``problem.solve()``).
+        """
         import cvxpy as cp
 
         N, Nu = self.N, self.Nu
@@ -315,7 +538,38 @@ class GPC(DiscreteController):
         return cp.Problem(cp.Minimize(cost), cons), du
 
     def solve_qp(self, f, r, u_prev, solver=None, limits=None):
-        """The constrained move ``du`` (length ``Nu``) and a status string ("optimal" or "infeasible")."""
+        """Solve the QP of eq. 2.44: the constrained moves ``du`` (length ``Nu``) and a status string.
+
+        Parameters
+        ----------
+        f : ndarray, length ``N``
+            Free response.
+        r : float or array_like of length ``N``
+            Reference over the horizon.
+        u_prev : float
+            ``u(k-1)``.
+        solver : {"daqp", "quadprog", "cvxpy"}, optional
+            Default: the controller's ``solver``.
+        limits : Limits, optional
+            Constraints for this call; default the controller's own.
+
+        Returns
+        -------
+        du : ndarray or None
+            The optimal increments ``du(k), ..., du(k+Nu-1)``; None when infeasible.
+        status : {"optimal", "infeasible"}
+
+        Examples
+        --------
+        The unconstrained optimum 0.5732 is clipped to the limit 0.1 (one
+        variable, so the constrained optimum is the projection):
+
+        >>> import numpy as np, deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1, limits=dt.Limits(du=(-0.1, 0.1)))
+        >>> du, status = g.solve_qp(np.zeros(9), 1.0, 0.0)
+        >>> print(np.round(du, 6), status)
+        [0.1] optimal
+        """
         solver = self.solver if solver is None else solver
         H, q, A, lower, upper, ns = self.qp_data(f, r, u_prev, limits)
         if solver == "daqp":
@@ -354,6 +608,7 @@ class GPC(DiscreteController):
 
     # ----------------------------------------------------------- protocol
     def reset(self):
+        """Return to the initial state: zero output and increment histories, ``u(k-1) = 0``, counters cleared."""
         self._yh = np.zeros(self.na + 1)
         self._duh = np.zeros(self.F.shape[1])
         self.u_prev = 0.0
@@ -393,6 +648,32 @@ class GPC(DiscreteController):
         return lim.u is not None or lim.du is not None or lim.y is not None
 
     def compute(self, r, y):
+        """The GPC control ``u(k) = u(k-1) + du(k)`` wanted at this sample (eqs. 2.38-2.39, or the QP of eq. 2.44).
+
+        Pushes ``y(k)`` into the history, forms the free response, and takes
+        the first move of the unconstrained law ``du = K (r - f)`` or, with
+        limits, of the QP. Also sets ``u_unconstrained``, ``last_status`` and
+        ``active_limit``. Call :meth:`update` afterwards.
+
+        Parameters
+        ----------
+        r : float
+            Reference, taken constant over the horizon.
+        y : float
+            Measured output ``y(k)``.
+
+        Returns
+        -------
+        float
+            ``u(k)``.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1)
+        >>> print(f"{g.compute(1.0, 0.0):.4f}")
+        0.5732
+        """
         y1, u1 = self.push_output(float(y))
         f = self.S @ y1 + self.F @ u1 if u1.size else self.S @ y1
         du_uc = float(self.K[0] @ (r - f))
@@ -449,6 +730,28 @@ class GPC(DiscreteController):
         return du
 
     def update(self, u_applied):
+        """Record the control really applied at this sample, as the increment ``u_applied - u(k-1)``.
+
+        The prediction uses the applied increments, so the free response
+        stays right when the actuator clips the control.
+
+        Parameters
+        ----------
+        u_applied : float
+            ``u(k)`` as applied to the plant.
+
+        Examples
+        --------
+        After ``u = 0.3`` the free response contains its effect, and the next
+        move is smaller: ``u(1) = 0.3 + (4.5 - 0.99)/7.85``.
+
+        >>> import deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1)
+        >>> u0 = g.compute(1.0, 0.0)
+        >>> g.update(0.3)
+        >>> print(f"{g.compute(1.0, 0.0):.4f} {0.3 + 3.51 / 7.85:.4f}")
+        0.7471 0.7471
+        """
         du = float(u_applied) - self.u_prev
         if self._duh.size:
             self._duh[1:] = self._duh[:-1]
@@ -468,7 +771,28 @@ class GPC(DiscreteController):
         return LinearController(C, Ts=self.Ts, F=F)
 
     def freqresp(self, w):
-        """Feedback part ``C(e^{jwTs})`` of the unconstrained law, so :func:`deadtime.margins` works."""
+        """Frequency response of the feedback part ``C_GPC(e^{jwTs})`` of the unconstrained law (eq. 5.41).
+
+        :func:`deadtime.margins` uses it to analyse the GPC loop.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies in rad/s (up to the Nyquist frequency ``pi/Ts``).
+
+        Returns
+        -------
+        complex ndarray
+
+        Examples
+        --------
+        The law has integral action (``w |C|`` finite at low frequency):
+
+        >>> import numpy as np, deadtime as dt
+        >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1)
+        >>> print(f"{1e-3 * abs(g.freqresp([1e-3])[0]):.4f}")
+        0.7365
+        """
         (num, den), _ = self.two_dof()
         return evaluate_z(num, den, w, self.Ts)
 
@@ -560,11 +884,59 @@ class DTCGPC(GPC):
     a slower ``F_r`` buys robustness and noise rejection, as in section 3.2.2
     (eq. 3.33). Constraints are handled by the same QP.
 
-    Parameters are those of :class:`GPC` plus ``Fr``: the predictor filter
-    as (num, den) in z^-1, a number, or a python-control TF (continuous
-    ones are discretized by Tustin); it must satisfy the conditions of
-    :class:`deadtime.FilteredSmithPredictor` (unit static gain, and the
-    cancellation of the model's poles on or outside the unit circle).
+    Parameters
+    ----------
+    model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
+        ``A y(k) = z^-d B u(k-1)``; a continuous plant is discretized with a ZOH.
+    N : int
+        Prediction horizon after the dead time (``N >= 1``).
+    Nu : int
+        Control horizon, ``1 <= Nu <= N``.
+    lam : float or sequence of Nu floats
+        Weight of the control increments (``>= 0``).
+    delta : float or sequence of N floats
+        Weight of the tracking errors (``> 0``; default 1).
+    Fr : (num, den) in z^-1, number or python-control TF
+        The predictor filter (required, keyword only); a continuous TF is
+        discretized by Tustin's method. It must satisfy the conditions of
+        :class:`deadtime.FilteredSmithPredictor` (unit static gain, and the
+        cancellation of the model's poles on or outside the unit circle).
+    limits : Limits, optional
+        Constraints of eq. 2.40, handled by the QP as in :class:`GPC`.
+    soft_y : float, optional
+        Weight of the slack of soft output limits, as in :class:`GPC`.
+    solver : {"daqp", "quadprog", "cvxpy"}
+        QP solver for the constrained move.
+    Ts : float, optional
+        Sampling period in seconds (taken from a discrete model).
+
+    Examples
+    --------
+    The DTC-GPC of section 3.2.2 for ``e^-s/s`` at 0.1 s: ``N = 15``, ``Nu = 1``,
+    ``lambda = 1`` and the filter of eq. 3.33, rescaled to unit static gain
+    (as printed its gain is 1.093, which the predictor of an integrating
+    model cannot accept). From rest both controllers make the same first
+    move, ``sum g_i/(sum g_i^2 + lambda) = 12/13.4``; at the Nyquist frequency
+    the DTC-GPC's feedback gain is about nine times lower, which is what
+    makes it robust and quiet under measurement noise.
+
+    >>> import numpy as np, deadtime as dt
+    >>> c = (1 - 0.944) ** 2 / (1 - 0.977)
+    >>> Fr = ([0.0, c, -c * 0.977], [1.0, -2 * 0.944, 0.944 ** 2])   # c (z - 0.977)/(z - 0.944)^2
+    >>> dtc = dt.DTCGPC("exp(-s)/s", N=15, Nu=1, lam=1.0, Fr=Fr, Ts=0.1)
+    >>> gpc = dt.GPC("exp(-s)/s", N=15, Nu=1, lam=1.0, Ts=0.1)
+    >>> print(f"{dtc.compute(1.0, 0.0):.4f} {gpc.compute(1.0, 0.0):.4f} {12 / 13.4:.4f}")
+    0.8955 0.8955 0.8955
+    >>> w_nyq = [np.pi / 0.1]
+    >>> print(f"{abs(gpc.freqresp(w_nyq)[0]):.2f} {abs(dtc.freqresp(w_nyq)[0]):.2f}")
+    12.89 1.44
+
+    With the predictor filter of eq. 2.47 (:meth:`GPC.fsp`) the DTC-GPC is the GPC:
+
+    >>> same = dt.DTCGPC("exp(-s)/s", N=15, Nu=1, lam=1.0, Fr=gpc.fsp().Fr, Ts=0.1)
+    >>> w = np.array([0.1, 1.0, 10.0])
+    >>> bool(np.allclose(same.freqresp(w), gpc.freqresp(w)))
+    True
     """
 
     def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, Fr, limits=None, soft_y=None, solver="daqp", Ts=None):
@@ -585,6 +957,7 @@ class DTCGPC(GPC):
         return self._pred.Fr
 
     def reset(self):
+        """Return to the initial state: the GPC's histories and the FSP predictor at rest, ``y_p = 0``."""
         super().reset()
         self._pred.reset()
         self.y_p = 0.0
@@ -601,6 +974,26 @@ class DTCGPC(GPC):
         return super().push_output(self.y_p)
 
     def update(self, u_applied):
+        """Record the control really applied: advances the predictor ``S(z)`` and the GPC's increment history.
+
+        Parameters
+        ----------
+        u_applied : float
+            ``u(k)`` as applied to the plant.
+
+        Examples
+        --------
+        After ``u = 0.5`` the delay-free model has moved by ``0.1 * 0.5``, so
+        the prediction of ``y(k+d)`` is 0.05 while the output has not moved:
+
+        >>> import deadtime as dt
+        >>> dtc = dt.DTCGPC("exp(-s)/s", N=15, lam=1.0, Fr=dt.GPC("exp(-s)/s", N=15, lam=1.0, Ts=0.1).fsp().Fr, Ts=0.1)
+        >>> u0 = dtc.compute(1.0, 0.0)
+        >>> dtc.update(0.5)
+        >>> u1 = dtc.compute(1.0, 0.0)
+        >>> print(f"{dtc.y_p:.4f}")
+        0.0500
+        """
         self._pred.advance(float(u_applied))
         super().update(u_applied)
 

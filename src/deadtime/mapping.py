@@ -32,7 +32,12 @@ __all__ = ["ConstraintMapping"]
 
 
 class ConstraintMapping:
-    """Turn output limits into limits on ``u(k)`` with the model's predictions (Algorithm 4).
+    """Turn output limits into limits on ``u(k)`` with the model's predictions (section 3.2.1, Algorithm 4).
+
+    With the control held after ``k`` (eq. 3.21) each prediction is affine
+    in ``u(k)``, ``y_hat(k+d+j) = f_j + g_j (u(k) - u(k-1))`` (eq. 3.23), so
+    each output limit gives a bound on ``u(k)`` (eq. 3.26) and the tightest
+    over the horizon are ``u_y_min``, ``u_y_max`` (eq. 3.27).
 
     Parameters
     ----------
@@ -59,6 +64,28 @@ class ConstraintMapping:
     which calls, at every sample, :meth:`bounds` with the measured output and
     :meth:`update` with the applied control. Attributes after each call:
     ``f`` (the free response), ``g`` (the step response, fixed).
+
+    Examples
+    --------
+    The IPDT of section 3.2.2, ``e^-s/s`` at 0.1 s, ``N = 9``, output limits
+    ``[0, 1.1]``. At rest ``f = 0`` and ``g_j = 0.1 j``, so ``u(k) >= 0`` and
+    ``u(k) <= min 1.1/g_j = 1.1/0.9``:
+
+    >>> import deadtime as dt
+    >>> cm = dt.ConstraintMapping("exp(-s)/s", N=9, Ts=0.1)
+    >>> cm
+    ConstraintMapping(N=9, d=10, Ts=0.1)
+    >>> lo, hi = cm.bounds(0.0, 0.0, (0.0, 1.1))
+    >>> print(f"{lo:.4f} {hi:.4f} {1.1 / 0.9:.4f}")
+    0.0000 1.2222 1.2222
+
+    After ``u = 0.5`` has been applied the free response rises to
+    ``f_j = 0.05 (j + 1)``, and the interval moves with it:
+
+    >>> cm.update(0.5)
+    >>> lo, hi = cm.bounds(0.0, 0.5, (0.0, 1.1))
+    >>> print(f"{lo:.4f} {hi:.4f}")
+    -0.0556 1.1667
     """
 
     def __init__(self, model, N, Ts=None, Fr=None):
@@ -79,20 +106,70 @@ class ConstraintMapping:
         self.reset()
 
     def reset(self):
+        """Return to the initial state: empty output and control histories, ``f = 0``."""
         self._gpc.reset()
         self.f = np.zeros(self.N)
 
     def free_response(self, y):
-        """Push the measured ``y(k)`` and return the free response ``f`` (length N)."""
+        """Push the measured ``y(k)`` and return the free response ``f`` (length N) of eq. 3.23.
+
+        ``f_j`` is ``y_hat(k+d+j)`` if the control stays at ``u(k-1)``.
+
+        Parameters
+        ----------
+        y : float
+            The measured output ``y(k)`` (pushed into the history: call once per sample).
+
+        Returns
+        -------
+        ndarray, length ``N``
+            Also stored as ``f``.
+
+        Examples
+        --------
+        Without ``Fr`` the predictor of an integrating model extrapolates the
+        measured slope: a single measurement of 0.2 from rest predicts
+        ``0.2 + (10 + j) 0.2``, which is why noise scatters the bounds.
+
+        >>> import deadtime as dt
+        >>> cm = dt.ConstraintMapping("exp(-s)/s", N=9, Ts=0.1)
+        >>> cm.free_response(0.2).round(4).tolist()[:3]
+        [2.4, 2.6, 2.8]
+        """
         y1, u1 = self._gpc.push_output(float(y))   # the GPC's own memory of y and du
         self.f = self._gpc.free_response(y1, u1)
         return self.f
 
     def bounds(self, y, u_prev, y_limits):
-        """``(u_y_min, u_y_max)`` of eq. (3.27) for this sample (pushes ``y(k)`` into the history).
+        """The bounds ``(u_y_min, u_y_max)`` on ``u(k)`` of eq. (3.27) for this sample (pushes ``y(k)`` into the history).
 
         The same numbers as :func:`deadtime.output_bounds` (tested), with the parts that
-        depend only on the model computed once.
+        depend only on the model computed once. Combine them with the
+        magnitude and rate limits by :func:`deadtime.control_interval`
+        (eq. 3.29). Predictions with ``g_j = 0`` (``u(k)`` cannot move them)
+        are skipped; if all are, the bounds are infinite.
+
+        Parameters
+        ----------
+        y : float
+            The measured output ``y(k)``.
+        u_prev : float
+            The control applied at the last sample, ``u(k-1)``.
+        y_limits : (float, float)
+            ``(y_min, y_max)``; ``±inf`` for a one-sided limit.
+
+        Returns
+        -------
+        (float, float)
+            ``u_y_min``, ``u_y_max``; the interval may be empty
+            (``u_y_min > u_y_max``) when the output limits cannot be met.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> cm = dt.ConstraintMapping("exp(-s)/s", N=9, Ts=0.1)
+        >>> print("{:.4f} {:.4f}".format(*cm.bounds(0.0, 0.0, (0.0, 1.1))))
+        0.0000 1.2222
         """
         f = self.free_response(y)
         if not self._inv_g.size:
@@ -105,11 +182,40 @@ class ConstraintMapping:
         return float(lower.max()) + u_prev, float(upper.min()) + u_prev
 
     def predict(self, u, u_prev):
-        """Predicted ``y(k+d+1) ... y(k+d+N)`` if ``u(k) = u`` is applied and then held."""
+        """Predicted ``y(k+d+1) ... y(k+d+N)`` if ``u(k) = u`` is applied and then held (eq. 3.23).
+
+        Uses the free response of the last :meth:`bounds` (or
+        :meth:`free_response`) call.
+
+        Parameters
+        ----------
+        u : float
+            Candidate control ``u(k)``.
+        u_prev : float
+            ``u(k-1)``.
+
+        Returns
+        -------
+        ndarray, length ``N``
+            ``f + g (u - u_prev)``.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> cm = dt.ConstraintMapping("exp(-s)/s", N=9, Ts=0.1)
+        >>> cm.predict(0.5, 0.0).round(4).tolist()[-1]       # 0.9 * 0.5
+        0.45
+        """
         return self.f + self.g * (float(u) - float(u_prev))
 
     def update(self, u_applied):
-        """The control really applied at this sample."""
+        """Record the control really applied at this sample (the predictions use the applied increments).
+
+        Parameters
+        ----------
+        u_applied : float
+            ``u(k)`` as applied to the plant.
+        """
         self._gpc.update(u_applied)
 
     def __repr__(self):

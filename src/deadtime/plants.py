@@ -119,16 +119,58 @@ class DelayedTF:
         return np.polyval(self.num, s) / np.polyval(self.den, s) * np.exp(-self.delay * s)
 
     def freqresp(self, w):
-        """Frequency response P(jw) at angular frequencies ``w`` (rad/s), exact delay."""
+        """Frequency response ``P(jw) = num(jw)/den(jw) e^(-jwL)`` with the exact delay.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies in rad/s (``w >= 0`` in the usual plots).
+
+        Returns
+        -------
+        complex ndarray
+            ``P(jw)``, with the shape of ``w``.
+
+        Examples
+        --------
+        For ``2 e^(-3s)/(4s + 1)`` at the corner frequency ``1/T = 0.25`` rad/s the
+        gain is ``2/sqrt(2)`` and the phase ``-pi/4 - L w = -0.785 - 0.75`` rad:
+
+        >>> import numpy as np
+        >>> r = fopdt(2.0, 4.0, 3.0).freqresp(0.25)
+        >>> print(f"{abs(r):.4f} {np.angle(r):.4f}")
+        1.4142 -1.5354
+        """
         w = np.asarray(w, dtype=float)
         return self(1j * w)
 
     # ------------------------------------------------------------ conversions
     def to_tf(self, pade=None):
-        """Rational part as a python-control ``TransferFunction``.
+        """Rational part as a python-control ``TransferFunction``, optionally with a Padé delay.
 
         The delay is dropped unless ``pade`` is an integer order, in which case
-        it is replaced by a Padé approximation of that order (``control.pade``).
+        it is replaced by a Padé approximation of that order (``control.pade``);
+        order 1 is the approximant ``(1 - sL/2)/(1 + sL/2)`` of eq. 2.16.
+
+        Parameters
+        ----------
+        pade : int, optional
+            Order of the Padé approximant of ``e^(-Ls)`` (``>= 1``); None drops
+            the delay.
+
+        Returns
+        -------
+        control.TransferFunction
+            Continuous (``dt = 0``).
+
+        Examples
+        --------
+        With ``L = 2`` s the first-order Padé approximant puts a zero at ``s = 2/L = 1``:
+
+        >>> import control
+        >>> G = DelayedTF([1.0], [1.0, 1.0], 2.0).to_tf(pade=1)
+        >>> control.zeros(G).real.round(6).tolist(), control.poles(G).real.round(6).tolist()
+        ([1.0], [-1.0, -1.0])
         """
         import control
 
@@ -140,10 +182,34 @@ class DelayedTF:
 
     @classmethod
     def from_tf(cls, tf, delay=0.0):
-        """Build from a continuous SISO python-control ``TransferFunction``.
+        """Build from a continuous SISO python-control ``TransferFunction`` and a dead time.
 
         python-control has no exact delay, so it is given separately. If ``tf``
         is already a :class:`DelayedTF` its delay is kept and ``delay`` is added.
+
+        Parameters
+        ----------
+        tf : control.TransferFunction or DelayedTF
+            Continuous (``dt = 0``), SISO and proper.
+        delay : float, optional
+            Dead time to attach (seconds, ``>= 0``).
+
+        Returns
+        -------
+        DelayedTF
+
+        Raises
+        ------
+        TypeError
+            If ``tf`` is neither a python-control transfer function nor a :class:`DelayedTF`.
+        ValueError
+            If it is discrete or not SISO.
+
+        Examples
+        --------
+        >>> import control
+        >>> print(DelayedTF.from_tf(control.tf([1.0], [1.0, 1.0]), delay=2.0))
+        1/(s + 1) * exp(-2*s)
         """
         if isinstance(tf, DelayedTF):
             return cls(tf.num, tf.den, tf.delay + _check_delay(delay))
@@ -223,12 +289,41 @@ def _poly_str(p):
 
 
 def as_delayed_tf(obj, allow_scalar=False):
-    """Coerce ``obj`` to a :class:`DelayedTF`.
+    """Coerce ``obj`` to a :class:`DelayedTF` (the one entry point for "a plant" in the package).
 
     Accepts a :class:`DelayedTF`, a continuous python-control
     ``TransferFunction`` (no delay), a plant string such as
     ``"1/(s+1)*exp(-2*s)"`` (see :func:`deadtime.parse_plant`) and, with
     ``allow_scalar``, a real number (a static gain).
+
+    Parameters
+    ----------
+    obj : DelayedTF, control.TransferFunction, str or float
+        The plant. A :class:`DelayedTF` is returned as it is (not copied).
+    allow_scalar : bool, optional
+        Accept a real number as the static gain ``obj e^(0 s)`` (default False).
+
+    Returns
+    -------
+    DelayedTF
+
+    Raises
+    ------
+    ParameterTypeError
+        If ``obj`` is none of the accepted types (a number without ``allow_scalar``).
+    ValueError
+        If a string does not parse as a proper plant.
+
+    Examples
+    --------
+    >>> as_delayed_tf("exp(-s)/s")
+    DelayedTF(num=[1.0], den=[1.0, 0.0], delay=1)
+    >>> as_delayed_tf(2.0, allow_scalar=True)
+    DelayedTF(num=[2.0], den=[1.0], delay=0)
+    >>> as_delayed_tf(2.0)
+    Traceback (most recent call last):
+        ...
+    deadtime.validation.ParameterTypeError: expected a DelayedTF, a control.TransferFunction or a plant string, got float
     """
     if isinstance(obj, DelayedTF):
         return obj
@@ -249,17 +344,95 @@ def as_delayed_tf(obj, allow_scalar=False):
 
 
 def fopdt(K, tau, L):
-    """First-order plus dead time: ``K e^(-L s) / (tau s + 1)``."""
+    """First-order plus dead time (FOPDT): ``K e^(-L s) / (tau s + 1)`` (section 2.1.3, stable case).
+
+    The stable first-order model of the thesis, ``G_n(s) = K_G/(sT + 1)``
+    with the dead time ``L_n``; its step response starts after ``L`` and
+    reaches 63 % of ``K`` one time constant later.
+
+    Parameters
+    ----------
+    K : float
+        Static gain, finite and non-zero.
+    tau : float
+        Time constant ``T`` in seconds, ``> 0``.
+    L : float
+        Dead time in seconds, ``>= 0``.
+
+    Returns
+    -------
+    DelayedTF
+        With a monic denominator: ``(K/tau) e^(-Ls)/(s + 1/tau)``.
+
+    Examples
+    --------
+    >>> P = fopdt(2.0, 4.0, 3.0)
+    >>> print(P)
+    0.5/(s + 0.25) * exp(-3*s)
+    >>> float(P.dcgain()), P.poles().tolist()
+    (2.0, [-0.25])
+    """
     return DelayedTF([check_nonzero("K", K)], [check_positive("tau", tau), 1.0], L)
 
 
 def ipdt(K, L):
-    """Integrating plus dead time: ``K e^(-L s) / s``."""
+    """Integrating plus dead time (IPDT): ``K e^(-L s) / s`` (section 2.1.3, integrating case).
+
+    The output ramps with slope ``K`` per unit of constant input, ``L``
+    seconds after the input changes; the model ``e^-s/s`` is the running
+    example of sections 3.1 and 3.2 (eqs. 3.8 and 3.30).
+
+    Parameters
+    ----------
+    K : float
+        Gain (slope of the output per unit input, 1/s), finite and non-zero.
+    L : float
+        Dead time in seconds, ``>= 0``.
+
+    Returns
+    -------
+    DelayedTF
+
+    Examples
+    --------
+    >>> P = ipdt(1.0, 1.0)
+    >>> print(P)
+    1/s * exp(-1*s)
+    >>> P.dcgain()
+    inf
+    """
     return DelayedTF([check_nonzero("K", K)], [1.0, 0.0], L)
 
 
 def ufopdt(K, tau, L):
-    """Unstable first-order plus dead time: ``K e^(-L s) / (tau s - 1)``."""
+    """Unstable first-order plus dead time (UFOPDT): ``K e^(-L s) / (tau s - 1)`` (section 2.1.3, unstable case).
+
+    Its pole is at ``s = +1/tau``: the Smith predictor cannot control it,
+    the filtered Smith predictor can (section 2.1.2).
+
+    Parameters
+    ----------
+    K : float
+        Gain, finite and non-zero (the static gain ``P(0)`` is ``-K``).
+    tau : float
+        Time constant ``T`` of the unstable pole in seconds, ``> 0``.
+    L : float
+        Dead time in seconds, ``>= 0``.
+
+    Returns
+    -------
+    DelayedTF
+
+    Examples
+    --------
+    The unstable example of Fig. 6, ``e^(-0.4 s)/(s - 1)``:
+
+    >>> P = ufopdt(1.0, 1.0, 0.4)
+    >>> print(P)
+    1/(s - 1) * exp(-0.4*s)
+    >>> P.poles().tolist()
+    [1.0]
+    """
     return DelayedTF([check_nonzero("K", K)], [check_positive("tau", tau), -1.0], L)
 
 

@@ -94,6 +94,30 @@ def robustness_filter(model, C, Tf, *, cancel=None, order=None):
     -------
     (num, den) : tuple of ndarray
         ``F_r`` in powers of ``z^-1``, with ``F_r(1) = 1``.
+
+    Raises
+    ------
+    TypeError
+        If ``model`` is not a :class:`deadtime.DiscreteModel`.
+    ValueError
+        If a pole in ``cancel`` is not a pole of the model, the conditions
+        are singular, or complex poles are not given in conjugate pairs.
+
+    Examples
+    --------
+    The IPDT ``e^-s/s`` at ``Ts = 0.1`` s with a P primary controller ``C = 1``:
+    the integrator at ``z = 1`` must leave ``H_yq`` twice (once for
+    stability, once for zero offset), so ``F_r`` is first order, with its
+    pole at ``e^{-Ts/Tf}`` and unit static gain. ``S`` of eq. 2.7 then has no
+    pole at ``z = 1``: the integrator of ``G_n`` has been cancelled.
+
+    >>> import numpy as np, deadtime as dt
+    >>> model = dt.c2d("exp(-s)/s", 0.1)
+    >>> num, den = robustness_filter(model, 1.0, Tf=1.0)
+    >>> print(np.round(num, 4), np.round(den, 4), f"{num.sum() / den.sum():.6f}")
+    [ 2.9033 -2.8081] [ 1.     -0.9048] 1.000000
+    >>> print(np.round(FilteredSmithPredictor(model, 1.0, (num, den)).S[1], 4))
+    [ 1.     -0.9048]
     """
     if not isinstance(model, DiscreteModel):
         raise TypeError(f"model must be a DiscreteModel (use c2d), got {type(model).__name__}")
@@ -171,6 +195,13 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
 
     ``u = C(z) [F(z) r - y_p]``, ``y_p = S(z) u + F_r(z) y``.
 
+    ``y_p(k)`` predicts ``y(k+d)``: in the nominal case the primary
+    controller sees the plant without its dead time, and ``F_r`` decides
+    how the measured prediction error enters (robustness, noise, and which
+    model poles stay in the load response, eq. 3.7). ``S(z)`` is formed once
+    with the unstable or integrating poles of ``G_n`` cancelled exactly, so
+    integrating and unstable models can be controlled.
+
     Parameters
     ----------
     model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
@@ -202,6 +233,21 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
     ``update(u_applied)`` drives the predictor's model with the control the
     actuator really applied, so the prediction stays right under saturation;
     without ``antiwindup`` the primary controller itself still winds up.
+
+    Examples
+    --------
+    The FSP of the IPDT ``e^-s/s`` (section 3.1, Fig. 15) with ``C = 1`` and
+    the filter of :func:`robustness_filter`: a unit reference step at 1 s,
+    then a load step of -0.25 at 20 s; the output comes back to the
+    reference, as eq. 3.11 predicts (the Smith predictor would not, see
+    :class:`SmithPredictor`).
+
+    >>> import deadtime as dt
+    >>> model = dt.c2d("exp(-s)/s", 0.1)
+    >>> fsp = dt.FilteredSmithPredictor(model, 1.0, dt.robustness_filter(model, 1.0, Tf=1.0))
+    >>> res = dt.simulate("exp(-s)/s", fsp, 40.0, r=dt.step(1.0, 1.0), q=dt.step(-0.25, 20.0))
+    >>> print(f"{res.y[190]:.4f} {res.y[-1]:.4f}")
+    1.0000 1.0000
     """
 
     def __init__(self, model, C, Fr, F=None, Ts=None, *, antiwindup=None, limits=None, mapping=None):
@@ -244,7 +290,7 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
 
     @classmethod
     def from_design(cls, design, Ts, **kwargs):
-        """The discrete FSP of a continuous T0 design (:func:`deadtime.fsp_tuning`).
+        """Build the discrete FSP of a continuous T0 design (:func:`deadtime.fsp_tuning`, section 2.1.3).
 
         The design is redone for the ZOH model ``G_n(z) = b z^{-1}/(1 - p z^{-1})``
         with the closed-loop pole mapped to ``z0 = e^{-Ts/T0}`` (section 2.1.3
@@ -267,6 +313,41 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
         the sampled model); otherwise the continuous ``F_r`` is discretized by
         Tustin's method. Keyword arguments (``antiwindup``, ``limits``,
         ``mapping``) go to the constructor.
+
+        Parameters
+        ----------
+        design : FSPDesign
+            The continuous design.
+        Ts : float
+            Sampling period in seconds, ``> 0``.
+        **kwargs
+            ``antiwindup``, ``limits``, ``mapping`` of the constructor (here
+            ``mapping`` must be a :class:`deadtime.ConstraintMapping`; use
+            :meth:`deadtime.FSPDesign.controller` to pass an integer ``N``).
+
+        Returns
+        -------
+        FilteredSmithPredictor
+            With ``design`` stored as its ``design`` attribute.
+
+        Raises
+        ------
+        ValueError
+            In the unstable case with a fractional dead time, if ``T0`` cannot
+            be placed with a stable third pole.
+
+        Examples
+        --------
+        IPDT ``e^-s/s`` with ``T0 = 1`` s at ``Ts = 0.1`` s: the P controller is
+        ``K' = (1 - e^{-Ts/T0})/b`` with ``b = Ts``, i.e. 0.9516.
+
+        >>> import deadtime as dt
+        >>> d = dt.fsp_tuning("exp(-s)/s", T0=1.0)
+        >>> fsp = dt.FilteredSmithPredictor.from_design(d, 0.1, antiwindup="ER")
+        >>> fsp, fsp.design is d
+        (FilteredSmithPredictor(d=10, Ts=0.1, antiwindup='ER'), True)
+        >>> print(f"{fsp.C[0][0]:.4f} {(1 - np.exp(-0.1)) / 0.1:.4f}")
+        0.9516 0.9516
         """
         import control
 
@@ -306,6 +387,7 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
 
     # ----------------------------------------------------------- protocol
     def reset(self):
+        """Return to the initial state: controller, filters and predictor at rest, ``y_p = 0``."""
         for f in (self.path, self._Fr, self._S):
             f.reset()
         self.y_p = 0.0
@@ -339,9 +421,55 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
         self._S.step(u_applied)
 
     def compute(self, r, y):
+        """The control ``u(k) = C(z)[F(z) r(k) - y_p(k)]`` wanted at this sample.
+
+        Forms the prediction ``y_p(k)`` from ``y(k)`` (:meth:`predict`), then
+        runs the reference filter, the primary controller and, if set, the
+        anti-windup scheme and the limits. Call :meth:`update` afterwards
+        with the control really applied.
+
+        Parameters
+        ----------
+        r : float
+            Reference ``r(k)``.
+        y : float
+            Measured output ``y(k)``.
+
+        Returns
+        -------
+        float
+            ``u(k)`` (inside the controller's own limits, if any).
+
+        Examples
+        --------
+        With ``C = 1`` and the plant at rest, the first move is the error, 1.
+        After ``u = 0.5`` has been applied the fast model has moved by
+        ``b u = 0.1 * 0.5``, so ``y_p = 0.05`` and the next move is 0.95,
+        although the output has not moved yet (dead time):
+
+        >>> import deadtime as dt
+        >>> model = dt.c2d("exp(-s)/s", 0.1)
+        >>> fsp = dt.FilteredSmithPredictor(model, 1.0, dt.robustness_filter(model, 1.0, Tf=1.0))
+        >>> print(f"{fsp.compute(1.0, 0.0):.4f}")
+        1.0000
+        >>> fsp.update(0.5)
+        >>> print(f"{fsp.compute(1.0, 0.0):.4f} {fsp.y_p:.4f}")
+        0.9500 0.0500
+        """
         return self.path.compute(r, self.predict(y), y)
 
     def update(self, u_applied):
+        """Record the control the actuator really applied at this sample.
+
+        Keeps the primary controller's memory (and its anti-windup) and the
+        predictor ``S(z)`` consistent with the plant input, so the prediction
+        stays right when the actuator saturates.
+
+        Parameters
+        ----------
+        u_applied : float
+            ``u(k)`` as applied to the plant (after the actuator's limits).
+        """
         self.path.update(u_applied)
         self.advance(u_applied)
 
@@ -389,7 +517,29 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
                                 F=(npoly.polymul(Nf, Dr), npoly.polymul(Df, Nr)))
 
     def freqresp(self, w):
-        """``C_eq(e^{jwTs})``, ``w`` in rad/s, so :func:`deadtime.margins` works on the FSP."""
+        """Frequency response of the equivalent controller ``C_eq = C F_r/(1 + C S)`` (Fig. 5) at ``z = e^{jwTs}``.
+
+        :func:`deadtime.margins` uses it to analyse the FSP loop.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies in rad/s (up to the Nyquist frequency ``pi/Ts``).
+
+        Returns
+        -------
+        complex ndarray
+
+        Examples
+        --------
+        The FSP of an IPDT has integral action: ``w |C_eq|`` is finite at low frequency.
+
+        >>> import deadtime as dt
+        >>> model = dt.c2d("exp(-s)/s", 0.1)
+        >>> fsp = dt.FilteredSmithPredictor(model, 1.0, dt.robustness_filter(model, 1.0, Tf=1.0))
+        >>> print(f"{1e-3 * abs(fsp.freqresp([1e-3])[0]):.4f}")
+        0.2816
+        """
         num, den = self._eq_polys()
         return evaluate_z(num, den, w, self.Ts)
 
@@ -413,13 +563,47 @@ class SmithPredictor(FilteredSmithPredictor):
     """The Smith predictor (Fig. 1; Fig. 2 with ``F_r = 1``).
 
     ``u = C(z)[F(z) r - y_p]`` with ``y_p = G_n u + (y - G_n z^{-d} u)``.
+    In the nominal case the dead time leaves the characteristic equation
+    (eq. 2.2) and ``y_p(k)`` is the output ``d`` samples ahead (eq. 2.5).
     The model must not be unstable: the open-loop poles stay in the load
     disturbance response (eq. 2.6), so an unstable one makes the loop
     internally unstable. An integrating model is accepted (it is implemented
     as Fig. 3 so the predictor itself stays bounded), but a load step then
     leaves a steady-state error (Fig. 15).
 
-    Parameters are those of :class:`FilteredSmithPredictor` without ``Fr``.
+    Parameters
+    ----------
+    model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
+        The nominal model ``P_n(z) = G_n(z) z^{-d}``, stable or integrating.
+    C : number, (num, den) in z^-1, or python-control TF
+        Primary controller, designed for the delay-free ``G_n``; a continuous
+        TF is discretized with Tustin's method.
+    F : same types as ``C``, optional
+        Reference filter (default 1).
+    Ts : float, optional
+        Sampling period in seconds; taken from the model when it is discrete.
+    **kwargs
+        ``antiwindup``, ``limits`` and ``mapping``, as in
+        :class:`FilteredSmithPredictor`.
+
+    Raises
+    ------
+    ValueError
+        If the model has a pole outside the unit circle.
+
+    Examples
+    --------
+    The IPDT ``e^-s/s`` with ``C = 1``, a unit reference step at 1 s and a
+    load step of -0.25 at 20 s. The reference is tracked, but the load
+    leaves an offset: with ``C = K`` the load response of eq. 2.6 has the
+    static gain ``(1 + K L)/K = 2`` (``K = 1``, ``L = 1`` s), so the output
+    settles at ``1 - 2 * 0.25 = 0.5``.
+
+    >>> import deadtime as dt
+    >>> sp = dt.SmithPredictor("exp(-s)/s", 1.0, Ts=0.1)
+    >>> res = dt.simulate("exp(-s)/s", sp, 40.0, r=dt.step(1.0, 1.0), q=dt.step(-0.25, 20.0))
+    >>> print(f"{res.y[190]:.4f} {res.y[-1]:.4f}")
+    1.0000 0.5000
     """
 
     def __init__(self, model, C, F=None, Ts=None, **kwargs):

@@ -46,6 +46,14 @@ class ParameterTypeError(TypeError, ValueError):
     ``AxisError`` derives from ``ValueError`` and ``IndexError``), so code
     that catches either keeps working.
 
+    Parameters
+    ----------
+    *args : object
+        As for any exception: usually one string, the message, which names
+        the parameter, repeats the value it got and says what was expected.
+    **kwargs
+        None are accepted (the constructor is the built-in exception's).
+
     Examples
     --------
     >>> try:
@@ -53,6 +61,8 @@ class ParameterTypeError(TypeError, ValueError):
     ... except ValueError as exc:
     ...     print(exc)
     K must be a finite number, got '2' (a str, not a real number)
+    >>> issubclass(ParameterTypeError, TypeError), issubclass(ParameterTypeError, ValueError)
+    (True, True)
     """
 
 
