@@ -52,6 +52,45 @@ class SimResult:
     moved ``u(k)`` because of a limit on the next move), or "" when none did. ``saturated`` is True
     where the actuator changed the control; ``constrained`` where any limit
     was active.
+
+    :func:`simulate` builds it; the parameters are its fields.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sampling instants ``0, Ts, 2 Ts, ...`` (seconds).
+    r : ndarray
+        Reference at each sample.
+    y : ndarray
+        True plant output at each sample.
+    y_meas : ndarray
+        Measured output (``y`` plus measurement noise), what the controller saw.
+    u : ndarray
+        Control the controller sent.
+    u_applied : ndarray
+        Control after the actuator's limits, what the plant received.
+    q : ndarray
+        Load disturbance added at the plant input.
+    Ts : float
+        Sampling period (seconds).
+    limits : Limits, optional
+        The limits of the loop (default: none).
+    u_unconstrained : ndarray, optional
+        Control the law wanted before the limits it enforces itself
+        (default: a copy of ``u``).
+    active : ndarray of str, optional
+        Per sample, the name of the limit that set ``u_applied``, or ""
+        (default: "u" where the actuator changed ``u``).
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> res = dt.simulate(dt.fopdt(1.0, 1.0, 0.5), dt.LinearController(([0.5, -0.4], [1, -1]), Ts=0.1), 5.0,
+    ...                   limits=dt.Limits(u=(0.0, 0.8)))
+    >>> res
+    SimResult(51 samples, Ts=0.1, t_end=5, y(end)=0.7904, u(end)=0.8, a limit active 92 % of samples)
+    >>> str(res.active[-1]), round(res.active_fraction()["u_max"], 3)
+    ('u_max', 0.922)
     """
 
     t: np.ndarray
@@ -93,7 +132,25 @@ class SimResult:
         return {str(n): float(c) / self.t.size for n, c in zip(names, counts)}
 
     def performance_index(self, t_r, t_p, L, per_sample=False):
-        """IAE-based index J of eq. (2.75); see :func:`deadtime.performance_index`."""
+        """IAE-based index J of eq. (2.75); see :func:`deadtime.performance_index`.
+
+        Parameters
+        ----------
+        t_r : float
+            Time of the reference step (seconds).
+        t_p : float
+            Time of the load step (seconds).
+        L : float
+            Dead time of the process (seconds): the integrals start at
+            ``t_r + L`` and ``t_p + 2L``.
+        per_sample : bool
+            Divide by the sampling period (half the sum of ``|r - y|`` over
+            the samples instead of the integral).
+
+        Returns
+        -------
+        float
+        """
         return performance_index(self, t_r=t_r, t_p=t_p, L=L, per_sample=per_sample)
 
     def plot(self, axes=None, label=None, show_limits=True, shade=False):
@@ -125,7 +182,7 @@ class SimResult:
         return axes
 
 
-def time_axes(title=None, *, increments=False, cols=1, figsize=None):
+def time_axes(title=None, *, increments=False, cols=1, figsize=None, sharex=True, sharey=False):
     """A new figure with the output axis on top and the control axis below, sharing the time axis.
 
     The layout of every closed-loop figure of the course (height ratio 3:2).
@@ -141,6 +198,12 @@ def time_axes(title=None, *, increments=False, cols=1, figsize=None):
         Columns of such pairs, side by side.
     figsize : (float, float), optional
         Size in inches (default 8 x 4.5, or 8 x 6 with increments).
+    sharex : bool or {"col", "row", "all", "none"}
+        How the axes share the time axis (:func:`matplotlib.pyplot.subplots`);
+        ``"col"`` lets side-by-side columns show different time windows.
+    sharey : bool or {"col", "row", "all", "none"}
+        How the axes share their y axes; ``"row"`` gives the columns the same
+        output and control scales.
 
     Returns
     -------
@@ -152,14 +215,16 @@ def time_axes(title=None, *, increments=False, cols=1, figsize=None):
     >>> axes = time_axes("a title")
     >>> len(axes)
     2
+    >>> time_axes(cols=2, increments=True, sharex="col").shape
+    (3, 2)
     """
     import matplotlib.pyplot as plt
 
     rows = 3 if increments else 2
     if figsize is None:
         figsize = (8, 6 if increments else 4.5)
-    fig, axes = plt.subplots(rows, cols, sharex=True, figsize=figsize, height_ratios=(3, 2, 2)[:rows],
-                             squeeze=False)
+    fig, axes = plt.subplots(rows, cols, sharex=sharex, sharey=sharey, figsize=figsize,
+                             height_ratios=(3, 2, 2)[:rows], squeeze=False)
     if title:
         if cols == 1:
             axes[0, 0].set_title(title)
@@ -218,7 +283,8 @@ def plot_run(res, label=None, axes=None, *, wanted=False, reference=True, **styl
 
 
 def plot_runs(runs, axes=None, *, title=None, wanted=False, shade=None, limits=None,
-              labels=("output y", "control u", "increment du"), fontsize="small", **style):
+              labels=("output y", "control u", "increment du"), fontsize="small", xlabel="time (s)",
+              legend=True, **style):
     """Several :class:`SimResult` on shared output and control axes, labelled and with a legend.
 
     Parameters
@@ -236,11 +302,17 @@ def plot_runs(runs, axes=None, *, title=None, wanted=False, shade=None, limits=N
         Shade, on the control axis, where a limit was active in that run
         (:func:`shade_active`).
     limits : Limits, optional
-        Draw these magnitude and output limits (dash-dotted).
+        Draw these magnitude and output limits (dash-dotted), and the rate
+        limits on an increment axis.
     labels : sequence of str
         Axis labels, top to bottom.
     fontsize : str
         Legend font size.
+    xlabel : str
+        Label of the time axis.
+    legend : bool or sequence of bool
+        Legends on every axis, on none, or one flag per axis, top to bottom
+        (see :func:`label_time_axes`).
     **style
         Line properties applied to every run.
 
@@ -257,6 +329,9 @@ def plot_runs(runs, axes=None, *, title=None, wanted=False, shade=None, limits=N
     >>> axes = plot_runs(runs, title="two PI gains")
     >>> axes[1].get_ylabel()
     'control u'
+    >>> axes = plot_runs(runs, legend=(True, False), xlabel="time (min)")
+    >>> axes[1].get_legend() is None, axes[1].get_xlabel()
+    (True, 'time (min)')
     """
     if isinstance(runs, SimResult):
         runs = [runs]
@@ -267,7 +342,7 @@ def plot_runs(runs, axes=None, *, title=None, wanted=False, shade=None, limits=N
         plot_run(res, label, axes, wanted=wanted, **style)
     if shade is not None:
         shade_active(axes[1], runs[shade] if not isinstance(shade, SimResult) else shade)
-    label_time_axes(axes, labels=labels, limits=limits, fontsize=fontsize)
+    label_time_axes(axes, labels=labels, limits=limits, fontsize=fontsize, xlabel=xlabel, legend=legend)
     return axes
 
 
@@ -286,6 +361,28 @@ def shade_active(ax, res, alpha=0.15):
     by the controller) in purple, and in green the samples where a control
     signal governor changed ``u(k)`` for the sake of the next move
     (``"u_next"``); one legend entry per kind that occurs.
+
+    Parameters
+    ----------
+    ax : matplotlib axes
+        Where to shade (usually the control axis).
+    res : SimResult
+        The run; its ``active`` codes decide what is shaded.
+    alpha : float
+        Opacity of the shading.
+
+    Returns
+    -------
+    the axes
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> res = dt.simulate(dt.fopdt(1, 1, 0.5), dt.LinearController(([0.5, -0.4], [1, -1]), Ts=0.1), 5.0,
+    ...                   limits=dt.Limits(u=(0.0, 0.8)))
+    >>> ax = shade_active(plot_run(res)[1], res)
+    >>> [p.get_label() for p in ax.patches if not p.get_label().startswith("_")]
+    ['u limit active']
     """
     kinds = np.array([_kind(a) for a in res.active])
     t, Ts = res.t, res.Ts
@@ -301,7 +398,8 @@ def shade_active(ax, res, alpha=0.15):
     return ax
 
 
-def label_time_axes(axes, labels=("output", "control", "increment"), *, limits=None, fontsize="small"):
+def label_time_axes(axes, labels=("output", "control", "increment"), *, limits=None, fontsize="small",
+                    xlabel="time (s)", legend=True):
     """Labels, grid and legends of a column of time axes (output, control and optionally increment).
 
     Parameters
@@ -311,22 +409,45 @@ def label_time_axes(axes, labels=("output", "control", "increment"), *, limits=N
     labels : sequence of str
         Their y labels.
     limits : Limits, optional
-        Draw its magnitude limits on the control axis and its output limits
-        on the output axis (dash-dotted red lines).
+        Draw its magnitude limits on the control axis, its output limits
+        on the output axis and, if there is a third axis, its rate limits
+        on that increment axis (dash-dotted red lines).
     fontsize : str
         Legend font size.
+    xlabel : str
+        Label of the time axis (e.g. ``"time (min)"``).
+    legend : bool or sequence of bool
+        ``True``: a legend on every axis that has labelled artists;
+        ``False``: none; or one flag per axis, top to bottom (e.g.
+        ``(True, False)`` for a legend on the output axis only).
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> res = dt.simulate(dt.fopdt(1, 1, 0.5), dt.LinearController(([0.5, -0.4], [1, -1]), Ts=0.1), 5.0)
+    >>> axes = plot_run(res, "PI")
+    >>> label_time_axes(axes, labels=("output y", "control u"), limits=dt.Limits(u=(0.0, 1.0)),
+    ...                 legend=(True, False))
+    >>> axes[0].get_ylabel(), axes[1].get_xlabel(), axes[1].get_legend() is None
+    ('output y', 'time (s)', True)
+    >>> len(axes[1].lines)        # the applied control and the two magnitude limits
+    3
     """
     if limits is not None:
-        for ax, pair in ((axes[1], limits.u), (axes[0], limits.y)):
+        pairs = [(axes[1], limits.u), (axes[0], limits.y)]
+        if len(axes) > 2:
+            pairs.append((axes[2], limits.du))
+        for ax, pair in pairs:
             for v in (pair or ()):
                 if np.isfinite(v):
                     ax.axhline(v, color="tab:red", lw=0.8, ls="-.")
-    for ax, lab in zip(axes, labels):
+    flags = [bool(legend)] * len(axes) if isinstance(legend, bool) else list(legend)
+    for ax, lab, flag in zip(axes, labels, flags + [False] * (len(axes) - len(flags))):
         ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
+        if flag and ax.get_legend_handles_labels()[0]:
             ax.legend(loc="best", fontsize=fontsize)
-    axes[-1].set_xlabel("time (s)")
+    axes[-1].set_xlabel(xlabel)
 
 
 def _n_samples(t_end, Ts):
@@ -359,10 +480,24 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         Actuator magnitude (``u``) and rate (``du``) limits; ``y`` limits are
         only recorded. Default: the controller's own ``limits`` (the limits it
         was told about are those of the actuator), or none.
+    Ts : float, optional
+        Sampling period (seconds); needed only if the controller has no
+        ``Ts`` attribute, and otherwise it must equal the controller's.
 
     Returns
     -------
     SimResult
+
+    Examples
+    --------
+    A PI loop on ``e^{-0.5s}/(s+1)`` with a reference step at 1 s and a load
+    step at 10 s:
+
+    >>> import deadtime as dt
+    >>> pi = dt.LinearController(([0.5, -0.4], [1, -1]), Ts=0.1)
+    >>> res = dt.simulate(dt.fopdt(1.0, 1.0, 0.5), pi, 20.0, r=dt.step(1.0, at=1.0), q=dt.step(-0.2, at=10.0))
+    >>> res.t.size, bool(abs(res.r[-1] - res.y[-1]) < 0.01)      # the integrator removes the load's offset
+    (201, True)
     """
     P = as_delayed_tf(plant)
     for name in ("compute", "update"):
