@@ -184,3 +184,16 @@ def test_bad_arguments(kwargs, match):
 def test_unstable_model_needs_the_exact_filter():
     with pytest.raises(ValueError, match="exact"):
         dt.fsp_tuning(dt.ufopdt(1, 1, 0.5), 1.0, beta="pade")
+
+
+@pytest.mark.parametrize("plant, T0, match", [
+    ("exp(-s)/(s+1)", 1e300, "T0 = 1e\\+300"),
+    ("exp(-0.5*s)/(s-1)", 1e200, "T0 within a few orders"),
+    ("exp(-800*s)/(s-1)", 1.0, "beyond floating point"),
+])
+def test_tuning_rules_refuse_numbers_that_overflow(plant, T0, match):
+    with pytest.raises(ValueError, match=match):
+        dt.fsp_tuning(plant, T0)
+    if "800" not in plant:
+        with pytest.raises(ValueError, match=match):
+            dt.pid_from_fsp(plant, T0)

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+import deadtime as dt
 from deadtime import parse_plant
 from deadtime.plants import DelayedTF
 
@@ -374,3 +375,10 @@ def test_token_soup_returns_or_raises_value_error(tokens):
     # whatever parsed must print and parse back to the same plant
     again = parse_plant(str(result))
     assert_same_response(result, again, rtol=1e-8)
+
+
+def test_repeated_common_factors_are_cancelled():
+    assert parse_plant("(s+1)^2/((s+1)^2*(s+2))") == parse_plant("1/(s+2)")
+    assert parse_plant("(s-1)^2/((s-1)^2*(s+2))") == parse_plant("1/(s+2)")   # no hidden unstable pole left
+    assert parse_plant("(s+1)^4/(s+1)^5") == parse_plant("1/(s+1)")
+    assert dt.fsp_tuning("(s+1)^2*exp(-2*s)/((s+1)^2*(3*s+1))", 2.0).model.T == pytest.approx(3.0)

@@ -60,12 +60,28 @@ def test_cancel_common_roots_conventions_agree():
     np.testing.assert_allclose(a_d / a_d[0], d_d[::-1] / d_d[-1], rtol=1e-12)
 
 
-def test_cancel_common_roots_leaves_repeated_roots_alone():
-    # a double root is found by np.roots only to about sqrt(eps): no factor passes the check
-    num = np.real(npoly.polyfromroots([1.0, 1.0]))
-    den = np.real(npoly.polyfromroots([1.0, 1.0, 11.0]))
+@pytest.mark.parametrize("k_num, k_den", [(2, 2), (3, 3), (1, 2), (2, 1), (4, 5), (8, 8)])
+def test_cancel_common_roots_removes_repeated_roots(k_num, k_den):
+    # np.roots splits a root of multiplicity m into a ring about eps^(1/m) wide: cancelled as one cluster
+    num = np.real(npoly.polyfromroots([0.5] * k_num + [3.0]))
+    den = np.real(npoly.polyfromroots([0.5] * k_den + [-2.0, 5.0]))
     n2, d2 = pz.cancel_common_roots(num, den)
-    assert n2.size == 3 and d2.size == 4
+    k = min(k_num, k_den)
+    assert n2.size == num.size - k and d2.size == den.size - k
+    x = np.array([0.3 + 0.2j, 1.5 + 0.5j, -1.0 + 1.0j])
+    np.testing.assert_allclose(npoly.polyval(x, n2) / npoly.polyval(x, d2),
+                               npoly.polyval(x, num) / npoly.polyval(x, den), rtol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(r=st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 0.2), k=st.integers(2, 4),
+       other=st.floats(4.0, 8.0))
+def test_repeated_common_factors_leave_a_reduced_plant(r, k, other):
+    # eq. 2.27-type plants written with a repeated common factor, as CSPS users type them
+    text = f"(s + {-r:.6g})^{k}/((s + {-r:.6g})^{k} * (s + {other:.6g}))"
+    P = dt.parse_plant(text)
+    assert P.num.size == 1 and P.den.size == 2
+    assert P.den[1] == pytest.approx(float(f"{other:.6g}"), rel=1e-9)
 
 
 def test_cancel_common_roots_leaves_near_misses_alone():

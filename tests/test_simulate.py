@@ -1,5 +1,7 @@
 """simulate: exact sampled plant, controller protocol, actuator limits, noise."""
 
+import warnings
+
 import control
 import numpy as np
 import pytest
@@ -39,6 +41,7 @@ def test_open_loop_is_exact_at_samples_with_fractional_delay():
 
 @given(factored_plants(), st.floats(0.02, 1.0))
 @settings(max_examples=60, deadline=None)
+@pytest.mark.filterwarnings("ignore::deadtime.SimulationDiverged")    # open-loop steps of unstable plants grow
 def test_open_loop_simulation_matches_analytic_step(case, Ts):
     K, zeros, poles, L, _ = case
     num = K * np.real(np.poly(zeros)) if zeros.size else np.array([K])
@@ -187,3 +190,55 @@ def test_integral_action_removes_steady_state_error(K, tau, L, rv):
     res = dt.simulate(P, ctrl, 120.0, r=rv, q=dt.step(0.5, 40.0))
     assert res.y[-1] == pytest.approx(rv, abs=1e-4 * max(1.0, abs(rv)))
     assert res.u_applied[-1] == pytest.approx(rv / K - 0.5, abs=1e-3 * max(1.0, abs(rv)))
+
+
+# ------------------------------------------------------------- divergence
+def test_a_diverging_loop_is_flagged_warned_and_stopped():
+    c = dt.pid_from_fsp(dt.fopdt(1, 1, 1), 1.0).controller(0.1)
+    with pytest.warns(dt.SimulationDiverged,
+                      match=r"diverged.*t = \d"):
+        res = dt.simulate(dt.fopdt(3, 1, 1.5), c, 3000.0)         # the gain is three times the model's
+    assert res.diverged_at is not None and 20.0 < res.diverged_at < 60.0
+    assert np.isnan(res.y[-1]) and np.isnan(res.u[-1])            # stopped: no overflow to inf
+    assert not np.isinf(res.y).any()
+    assert np.nanmax(np.abs(res.y)) > 1e6
+    assert "DIVERGED" in repr(res)
+
+
+def test_stable_loops_are_not_flagged_even_with_large_signals():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pi = dt.LinearController(([0.5, -0.4], [1, -1]), Ts=0.1)
+        assert dt.simulate(dt.fopdt(1, 1, 0.5), pi, 30.0).diverged_at is None
+        # a plant gain of 1e7 and a load of 1: a large but bounded output
+        weak = dt.LinearController(([1e-9], [1.0]), Ts=0.1)
+        res = dt.simulate(dt.fopdt(1e7, 1.0, 0.5), weak, 30.0, r=0.0, q=1.0)
+        assert res.diverged_at is None and res.y[-1] > 1e6
+
+
+@pytest.mark.parametrize("bad", ["1.5", True, [1.0, 2.0], None])
+def test_a_controller_must_return_a_real_number(bad):
+    class Odd:
+        Ts = 0.1
+
+        def compute(self, r, y):
+            return bad
+
+        def update(self, u):
+            pass
+
+    with pytest.raises(TypeError, match="expected a real number"):
+        dt.simulate("1/(s+1)", Odd(), 1.0)
+
+
+def test_numpy_scalars_and_one_element_arrays_are_accepted_as_controls():
+    class Np:
+        Ts = 0.1
+
+        def compute(self, r, y):
+            return np.array([0.5])
+
+        def update(self, u):
+            pass
+
+    assert dt.simulate("1/(s+1)", Np(), 1.0).u[0] == 0.5

@@ -43,7 +43,7 @@ from .mapping import ConstraintMapping
 from .csg import CSG, csg_constants
 from .pid_gpc import GPCPID, GPCPIDController, pid_from_gpc
 from .signals import Signal, step
-from .simulate import SimResult, label_time_axes, plot_run, plot_runs, shade_active, simulate, time_axes
+from .simulate import SimResult, SimulationDiverged, label_time_axes, plot_run, plot_runs, shade_active, simulate, time_axes
 from .indices import (
     Margins,
     loop_response,
@@ -66,7 +66,7 @@ __all__ = [
     "GPC", "DTCGPC", "QPInfeasible", "diophantine",
     "ConstraintMapping", "output_bounds", "control_interval",
     "CSG", "csg_constants", "GPCPID", "GPCPIDController", "pid_from_gpc",
-    "Signal", "step", "Limits", "SimResult", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs",
+    "Signal", "step", "Limits", "SimResult", "SimulationDiverged", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs",
     "label_time_axes",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",
     "uncertainty_bound", "plot_robustness",

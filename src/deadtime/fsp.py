@@ -225,6 +225,36 @@ def _beta_pade(m, T0):
     return (T0 * (2 * T + T0) * (2 + L / T) + 2 * L * T) / (2 * T - L)
 
 
+class tuning_arithmetic:
+    """Context for the arithmetic of a tuning rule: an overflow becomes a ValueError that says why.
+
+    A huge ``T0`` overflows the squares of the rules, and the exact ``beta`` of an
+    unstable model grows like ``e^{L/T}``: past ``L/T`` of about 700 it is not
+    a floating-point number any more (and long before that no FSP is practical).
+    """
+
+    def __init__(self, model, T0):
+        self.model, self.T0 = model, T0
+
+    def __enter__(self):
+        self._err = np.seterr(over="raise", invalid="raise")
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        np.seterr(**self._err)
+        if kind is not None and issubclass(kind, (OverflowError, FloatingPointError)):
+            m = self.model
+            ratio = "" if m.kind == "integrating" else f", L/T = {m.L / m.T:.4g}"
+            raise ValueError(
+                f"the T0 rule overflows for this {m.kind} model (T0 = {self.T0:g} s, L = {m.L:g} s{ratio}): "
+                + ("an unstable pole this far inside the dead time needs a robustness filter with "
+                   "beta ~ T e^{L/T}, beyond floating point; no FSP can be implemented for it"
+                   if m.kind == "unstable" and m.L / m.T > 700 else
+                   "choose T0 within a few orders of magnitude of the dead time")
+            ) from exc
+        return False
+
+
 def _rhp_zero_count(Q, a, b, scale):
     """Zeros in Re s > 0 of the retarded quasi-polynomial ``Q = a(s) + b(s) e^{-Ls}``.
 
@@ -615,12 +645,15 @@ def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
     """
     T0 = check_positive("T0", T0)
     m = first_order_model(plant)
-    K, tau_i = _primary(m, T0)
+    with tuning_arithmetic(m, T0):
+        K, tau_i = _primary(m, T0)
     if isinstance(beta, str):
         if beta == "exact":
-            b = _beta_exact(m, T0)
+            with tuning_arithmetic(m, T0):
+                b = _beta_exact(m, T0)
         elif beta == "pade":
-            b = _beta_pade(m, T0)
+            with tuning_arithmetic(m, T0):
+                b = _beta_pade(m, T0)
             if m.kind == "integrating":
                 beta = "exact"  # the two rules coincide: beta = 2 T0 + L
         else:
@@ -634,6 +667,9 @@ def fsp_tuning(plant, T0, *, beta="exact", Tr=None):
             "an unstable model needs beta='exact': only then do the zeros of 1 - F_r e^{-Ls} cancel the "
             "unstable pole, and without that cancellation the FSP (eq. 2.7) is internally unstable"
         )
+    if not (np.isfinite(K) and np.isfinite(b) and (np.isfinite(tau_i) or m.kind == "integrating")):
+        raise ValueError(f"the T0 rule gives non-finite parameters for T0 = {T0:g} s (K = {K!r}, tau_i = {tau_i!r}, "
+                         f"beta = {b!r}); choose T0 within a few orders of magnitude of the dead time")
     Tf = tau_i if m.kind == "unstable" else T0
     if m.kind == "unstable":
         Tr_v = T0 if Tr is None else check_positive("Tr", Tr)

@@ -20,7 +20,7 @@ import numpy as np
 
 from .antiwindup import BackCalculationPID, check_scheme
 from .controller import LinearController
-from .fsp import first_order_model, lead_lag
+from .fsp import first_order_model, lead_lag, tuning_arithmetic
 from .mapping import ConstraintMapping
 from .validation import check_nonnegative, check_nonzero, check_positive, check_sampling_period
 
@@ -315,30 +315,31 @@ def pid_from_fsp(plant, T0, *, Tr=None):
     K, L = m.K, m.L
     if L <= 0:
         raise ValueError("the plant has no dead time: the FSP-based PID (eqs. 2.17-2.20) needs L > 0")
-    if m.kind == "stable":
-        T = m.T
-        Ti = T * (1 - (2 * T - L) * (T - T0) ** 2 / ((2 * T + L) * T ** 2))   # eq. 2.18
-        den_k = L + 2 * T0 - Ti
-        kc = Ti / (K * den_k) if den_k != 0 else np.inf
-        den_a = L + T0 + L * Ti / (2 * T0) - T0 * L / (2 * T)
-        alpha = T0 / den_a if den_a != 0 else np.inf
-    elif m.kind == "integrating":
-        Ti = 2 * T0 + L                                                       # eq. 2.19
-        delta = T0 + 0.5 * L * (4 + L / T0)
-        kc = (2 + L / T0) / (K * delta)
-        alpha = T0 / delta
-    else:
-        T = m.T
-        if L >= 2 * T:
-            raise ValueError(
-                f"the PID of eq. (2.20) needs L < 2T for an unstable model (the Padé approximant of the "
-                f"FSP then has a valid series form); got L = {L:g}, T = {T:g}"
-            )
-        Ti = (T0 * (2 * T + T0) * (2 + L / T) + 2 * L * T) / (2 * T - L)       # eq. 2.20
-        delta = T0 ** 2 - T * (L + T0 * (2 + T0 / T) - Ti)
-        kc = Ti * T / (K * delta) if delta != 0 else np.inf
-        alpha = T0 ** 2 / delta if delta != 0 else np.inf
-    if not (np.isfinite(kc) and np.isfinite(alpha) and Ti > 0 and alpha > 0 and kc * K > 0):
+    with tuning_arithmetic(m, T0):
+        if m.kind == "stable":
+            T = m.T
+            Ti = T * (1 - (2 * T - L) * (T - T0) ** 2 / ((2 * T + L) * T ** 2))   # eq. 2.18
+            den_k = L + 2 * T0 - Ti
+            kc = Ti / (K * den_k) if den_k != 0 else np.inf
+            den_a = L + T0 + L * Ti / (2 * T0) - T0 * L / (2 * T)
+            alpha = T0 / den_a if den_a != 0 else np.inf
+        elif m.kind == "integrating":
+            Ti = 2 * T0 + L                                                       # eq. 2.19
+            delta = T0 + 0.5 * L * (4 + L / T0)
+            kc = (2 + L / T0) / (K * delta)
+            alpha = T0 / delta
+        else:
+            T = m.T
+            if L >= 2 * T:
+                raise ValueError(
+                    f"the PID of eq. (2.20) needs L < 2T for an unstable model (the Padé approximant of the "
+                    f"FSP then has a valid series form); got L = {L:g}, T = {T:g}"
+                )
+            Ti = (T0 * (2 * T + T0) * (2 + L / T) + 2 * L * T) / (2 * T - L)       # eq. 2.20
+            delta = T0 ** 2 - T * (L + T0 * (2 + T0 / T) - Ti)
+            kc = Ti * T / (K * delta) if delta != 0 else np.inf
+            alpha = T0 ** 2 / delta if delta != 0 else np.inf
+    if not (np.isfinite(kc) and np.isfinite(alpha) and np.isfinite(Ti) and Ti > 0 and alpha > 0 and kc * K > 0):
         raise ValueError(
             f"T0 = {T0:g} gives no valid series PID for this {m.kind} model (Ti = {Ti:.4g}, "
             f"kc = {kc:.4g}, alpha = {alpha:.4g}); try a T0 closer to the dead time L = {L:g}"

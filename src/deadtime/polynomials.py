@@ -191,7 +191,32 @@ def _deflate(p, factor, backward):
     return _divide_monic(p[::-1] / rev[0], rev / rev[0])[::-1]
 
 
-def _cancel_descending(num, den, rtol, check_rtol):
+def _clusters(z, ctol):
+    """Groups of roots linked by distances below ``ctol`` (relative): [(mean, members)], upper half-plane only.
+
+    A root of multiplicity ``m`` comes out of ``np.roots`` split into ``m``
+    roots about ``eps^(1/m)`` apart (1e-8 for a double root, 1e-2 for an
+    eighth-order one) around the true root; their mean is accurate to
+    rounding. Single-linkage grouping keeps such a ring together.
+    """
+    z = list(z)
+    label = list(range(len(z)))
+    for i in range(len(z)):
+        for j in range(i + 1, len(z)):
+            if abs(z[i] - z[j]) <= ctol * max(1.0, abs(z[i])):
+                a, b = label[i], label[j]
+                if a != b:
+                    label = [a if v == b else v for v in label]
+    out = []
+    for lab in sorted(set(label)):
+        group = [z[i] for i in range(len(z)) if label[i] == lab]
+        mean = complex(np.mean(group))
+        if mean.imag >= -ctol * max(1.0, abs(mean)):
+            out.append((mean, group))
+    return out
+
+
+def _cancel_descending(num, den, rtol, check_rtol, ctol=2e-2):
     if num.size < 2 or den.size < 2:
         return num, den
     ref = _Reference(num, den, _sample_points(num, den))
@@ -200,27 +225,42 @@ def _cancel_descending(num, den, rtol, check_rtol):
         zn, zd = _roots(num), _roots(den)
         if zn is None or zd is None or zd.size == 0:
             break
-        candidates = []
+        candidates = []                            # (closeness, root, multiplicity of the factor)
+        num_clusters, den_clusters = _clusters(zn, ctol), _clusters(zd, ctol)
+        repeated = [z for _, g in num_clusters + den_clusters if len(g) > 1 for z in g]
         for z in zn:
-            if z.imag < 0:
-                continue  # handled with its conjugate
+            if z.imag < 0 or any(z == q for q in repeated):
+                continue  # the conjugate is handled with its pair; a split repeated root as a cluster below
             j = int(np.argmin(np.abs(zd - z)))
             p = zd[j]
             gap = abs(z - p)
             tol = rtol * max(abs(z), abs(p))
             if gap <= tol:
                 r = (z + p) / 2
-                if not any(abs(r - q) <= tol for q in rejected):
-                    candidates.append((gap / max(abs(z), abs(p)), r))
+                if not any(abs(r - q) <= tol and k == 1 for q, k in rejected):
+                    candidates.append((gap / max(abs(z), abs(p)), r, 1))
+        # repeated roots: a cluster in num or den (or both) around the same point, tried after the single roots
+        for mn, gn in num_clusters:
+            for md, gd in den_clusters:
+                gap = abs(mn - md)
+                if max(len(gn), len(gd)) >= 2 and gap <= ctol * max(1.0, abs(mn)):
+                    k = min(len(gn), len(gd))
+                    r = md if len(gd) >= len(gn) else mn          # the mean of the larger cluster is the better one
+                    if not any(abs(r - q) <= ctol * max(1.0, abs(r)) and kq == k for q, kq in rejected):
+                        candidates.append((1.0 + gap, r, k))
         candidates.sort(key=lambda c: c[0])
         accepted = False
-        for _, r in candidates:
-            if abs(r.imag) <= rtol * abs(r):
-                factor = np.array([1.0, -r.real])
+        for _, r, k in candidates:
+            tol_real = (rtol if k == 1 else ctol) * abs(r)
+            if abs(r.imag) <= tol_real:
+                base = np.array([1.0, -r.real])
             else:
-                factor = np.array([1.0, -2.0 * r.real, abs(r) ** 2])
+                base = np.array([1.0, -2.0 * r.real, abs(r) ** 2])
+            factor = base
+            for _ in range(k - 1):
+                factor = np.convolve(factor, base)
             if factor.size > num.size or factor.size > den.size:
-                rejected.append(r)
+                rejected.append((r, k))
                 continue
             best = None
             for backward in (False, True):
@@ -235,7 +275,7 @@ def _cancel_descending(num, den, rtol, check_rtol):
                 num, den = best[1], best[2]
                 accepted = True
                 break
-            rejected.append(r)
+            rejected.append((r, k))
         if not accepted:
             break
     return num, den
@@ -248,10 +288,12 @@ def cancel_common_roots(num, den, *, descending=False, rtol=1e-9, check_rtol=1e-
     only if a root of ``num`` and a root of ``den`` agree to ``rtol``
     (relative) *and* the reduced fraction still equals the original one to
     ``check_rtol`` at test points spread over the scales of the roots
-    (cross-multiplied, relative to the size of the terms). Ill-conditioned
-    roots, e.g. of high-degree polynomials with clustered or repeated roots,
-    fail that check and are left alone, so the result is never a different
-    function.
+    (cross-multiplied, relative to the size of the terms). A repeated root
+    comes out of the eigenvalue solver split into a small cluster (a double
+    root about ``1e-8`` apart); clusters of ``num`` and ``den`` around the
+    same point are tried as a factor ``(v - r)^k`` with ``r`` their mean and
+    ``k`` the smaller multiplicity, under the same check. Whatever fails the
+    check is left alone, so the result is never a different function.
 
     Parameters
     ----------

@@ -22,6 +22,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numbers
+import warnings
+
 import numpy as np
 
 from .discretize import zoh_state_space
@@ -31,7 +34,33 @@ from .plants import as_delayed_tf
 from .signals import as_signal_array
 from .validation import ParameterTypeError, check_nonnegative, check_positive, check_sampling_period
 
-__all__ = ["SimResult", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs", "label_time_axes"]
+__all__ = ["SimResult", "SimulationDiverged", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs",
+           "label_time_axes"]
+
+_DIVERGED = 1e6      # |y| above this many times the run's scale: the loop diverged
+_STOP = 1e12         # ... and above this many times, the simulation stops (the rest is NaN)
+_LEFT = 10.0         # the divergence "began" when |y| last rose above this many times the scale
+
+
+class SimulationDiverged(RuntimeWarning):
+    """Warning: the closed loop of :func:`simulate` diverged (see ``SimResult.diverged_at``).
+
+    Parameters
+    ----------
+    *args : object
+        As for any warning: the message, which says when the divergence began.
+    **kwargs
+        None are accepted (the constructor is the built-in warning's).
+
+    Examples
+    --------
+    >>> import warnings, deadtime as dt
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     res = dt.simulate("2/(s+1)*exp(-s)", dt.LinearController(([3.0], [1.0]), Ts=0.1), 200.0)
+    >>> caught[0].category.__name__, res.diverged_at is not None
+    ('SimulationDiverged', True)
+    """
 
 
 @dataclass
@@ -81,6 +110,13 @@ class SimResult:
     active : ndarray of str, optional
         Per sample, the name of the limit that set ``u_applied``, or ""
         (default: "u" where the actuator changed ``u``).
+    diverged_at : float or None, optional
+        None for a loop that did not diverge. Otherwise the time (s) from which
+        ``|y|`` grew without coming back: :func:`simulate` flags a run whose
+        output exceeds a million times its scale (the largest of 1, ``|r|``
+        and ``|q|`` times the plant's static gain), warns
+        (:class:`SimulationDiverged`), and stops it once ``|y|`` passes
+        ``1e12`` times that scale, leaving NaN in the remaining samples.
 
     Examples
     --------
@@ -104,6 +140,7 @@ class SimResult:
     limits: Limits = field(default_factory=Limits)
     u_unconstrained: np.ndarray | None = None
     active: np.ndarray | None = None
+    diverged_at: float | None = None
 
     def __post_init__(self):
         if self.u_unconstrained is None:
@@ -113,8 +150,10 @@ class SimResult:
 
     def __repr__(self):
         act = 100.0 * np.mean(self.constrained)
+        div = "" if self.diverged_at is None else f", DIVERGED from t = {self.diverged_at:g}"
         return (f"SimResult({self.t.size} samples, Ts={self.Ts:g}, t_end={self.t[-1]:g}, "
-                f"y(end)={self.y[-1]:.4g}, u(end)={self.u_applied[-1]:.4g}, a limit active {act:.0f} % of samples)")
+                f"y(end)={self.y[-1]:.4g}, u(end)={self.u_applied[-1]:.4g}, a limit active {act:.0f} % of samples"
+                f"{div})")
 
     @property
     def saturated(self):
@@ -555,6 +594,9 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
     compute, update = controller.compute, controller.update
     u_prev = 0.0
     r_list, q_list, noise_list = r_arr.tolist(), q_arr.tolist(), noise.tolist()
+    scale = _run_scale(P, r_arr, q_arr)
+    stop_at = _STOP * scale
+    stopped = None
     for k in range(n):
         v = w[k - m] if k - m >= 0 else 0.0           # input switching in at t_k + theta
         v_old = w[k - m - 1] if k - m - 1 >= 0 else 0.0  # input held over [t_k, t_k + theta)
@@ -562,12 +604,12 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         for i in range(nx):
             yk += c[i] * x[i]
         y[k] = yk
+        if not abs(yk) <= stop_at:                    # also NaN: nothing more to learn from this run
+            stopped = k
+            break
         uk = compute(r_list[k], yk + noise_list[k])
-        try:
-            uk = float(uk)
-        except (TypeError, ValueError):
-            raise ParameterTypeError(
-                f"controller.compute returned {type(uk).__name__} at sample {k}; expected a number") from None
+        if type(uk) is not float:
+            uk = _as_control(uk, k)
         if not np.isfinite(uk):
             raise ValueError(f"controller.compute returned {uk} at sample {k} (t = {t[k]:g})")
         ua, code = uk, ""
@@ -593,5 +635,45 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         if nx:
             v = w[k - m] if k - m >= 0 else 0.0
             x = [sum(Phi_l[i][j] * x[j] for j in range(nx)) + g0[i] * v + g1[i] * v_old for i in range(nx)]
+    if stopped is not None:
+        y[stopped:] = np.nan
+        u_w[stopped:] = u_a[stopped:] = u_unc[stopped:] = np.nan
+    diverged_at = _divergence_start(t, y, scale, stopped)
+    if diverged_at is not None:
+        end = "the run was stopped there and the rest is NaN" if stopped is not None else "the run went on"
+        where = t[stopped] if stopped is not None else t[int(np.nanargmax(np.abs(y)))]
+        warnings.warn(
+            f"simulate: the closed loop diverged: |y| rose above {_LEFT:g} x the run's scale ({scale:.3g}) at "
+            f"t = {diverged_at:g} s and kept growing (past {_DIVERGED:g} x the scale; largest near t = {where:g} s, "
+            f"{end}). The loop is unstable for this plant: check the tuning, the model error or the limits",
+            SimulationDiverged, stacklevel=2)
     return SimResult(t=t, r=r_arr, y=y, y_meas=y + noise, u=u_w, u_applied=u_a, q=q_arr, Ts=Ts, limits=limits,
-                     u_unconstrained=u_unc, active=np.array(active, dtype="<U6"))
+                     u_unconstrained=u_unc, active=np.array(active, dtype="<U6"), diverged_at=diverged_at)
+
+
+def _run_scale(P, r, q):
+    """The size a healthy run's output stays within a few times of: references, loads through the static gain."""
+    K = abs(P.dcgain())
+    K = K if np.isfinite(K) else 1.0
+    return max(1.0, float(np.max(np.abs(r))), float(np.max(np.abs(q))) * max(1.0, K))
+
+
+def _divergence_start(t, y, scale, stopped):
+    """The time from which |y| grew without coming back (None if the loop did not diverge)."""
+    mag = np.abs(y[:stopped]) if stopped is not None else np.abs(y)
+    over = np.flatnonzero(mag > _DIVERGED * scale)
+    if stopped is None and over.size == 0:
+        return None
+    k_end = int(over[0]) if over.size else len(mag) - 1
+    below = np.flatnonzero(mag[: k_end + 1] <= _LEFT * scale)
+    return float(t[below[-1] + 1]) if below.size else float(t[0])
+
+
+def _as_control(uk, k):
+    """The control a controller returned, as a float; strings, bools and arrays of several values are refused."""
+    if isinstance(uk, numbers.Real) and not isinstance(uk, bool):
+        return float(uk)
+    if isinstance(uk, np.ndarray) and uk.size == 1 and uk.dtype.kind in "fiu":
+        return float(uk.reshape(()))
+    raise ParameterTypeError(
+        f"controller.compute returned {type(uk).__name__} {uk!r} at sample {k}; expected a real number")
