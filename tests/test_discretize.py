@@ -1,5 +1,7 @@
 """c2d: exact ZOH with (fractional) dead time, against the thesis and analytic step responses."""
 
+import warnings
+
 import control
 import numpy as np
 import pytest
@@ -178,3 +180,59 @@ def test_from_tf_accepts_a_sampling_period_of_one_second():
     assert m.Ts == 1.0 and m.d == 0 and m.b.tolist() == [0.1] and m.a.tolist() == [1.0, -0.9]
     with pytest.raises(ValueError, match="sampling period"):
         dt.DiscreteModel.from_tf(control.tf([0.1], [1.0, -0.9], True))
+
+
+# ------------------------------------------------ the polynomial form's limits
+@pytest.mark.parametrize("plant, Ts", [("1/(s+1)^8", 0.01), ("1/(s+1)^4", 0.001)])
+def test_c2d_says_when_the_polynomial_form_cannot_hold_the_model(plant, Ts):
+    with pytest.warns(dt.IllConditionedModel, match=r"off by .* at w ="):
+        dt.c2d(plant, Ts)
+
+
+@pytest.mark.parametrize("plant, Ts", [("exp(-s)/(s+1)", 0.001), ("exp(-1.05*s)/s", 0.005), ("1/(s+1)^8", 0.1),
+                                       ("2/(s^2+12*s+24)", 0.02), ("exp(-0.5*s)/(s-1)", 0.05),
+                                       ("(s+2)/(s+1)*exp(-s)", 0.01), ("1/(s^2+0.1*s+100)", 0.001)])
+def test_well_conditioned_models_are_silent_and_right(plant, Ts):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", dt.IllConditionedModel)
+        G = dt.c2d(plant, Ts)
+    P = dt.parse_plant(plant)
+    if np.isfinite(P.dcgain()):
+        assert G.dcgain() == pytest.approx(P.dcgain(), rel=1e-6)     # the ZOH keeps the static gain (to the promised digits)
+    else:
+        assert np.isinf(G.dcgain())
+
+
+def test_dcgain_of_a_slow_sampled_plant_is_finite():
+    # A(1) = (1 - e^-0.001)^4 ~ 1e-12 is small but not zero: the static gain is 1 (to the form's accuracy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", dt.IllConditionedModel)
+        G = dt.c2d("1/(s+1)^4", 0.001)
+    assert G.dcgain() == pytest.approx(1.0, rel=1e-2)
+
+
+class _UnitStep(dt.DiscreteController):
+    """u(k) = 1 at every sample: the open-loop step through simulate's state-space propagation."""
+
+    def compute(self, r, y):
+        return 1.0
+
+
+@settings(max_examples=80, deadline=None)
+@given(order=st.integers(1, 8), log_ts=st.floats(-3.0, 1.0), delay_samples=st.integers(0, 500),
+       frac=st.floats(0.0, 0.99), tau=st.floats(0.2, 5.0), K=st.floats(0.1, 10.0))
+def test_c2d_is_right_or_says_it_is_not(order, log_ts, delay_samples, frac, tau, K):
+    # orders 1-8, Ts over four decades, dead times of 0-500 samples: the polynomial model either holds the
+    # exact sampled step response (state space, independent of A and B) to 1e-6, or c2d warns
+    Ts = 10.0 ** log_ts
+    assume(tau / Ts < 1e4)                                  # at most 10^4 samples per time constant
+    plant = dt.DelayedTF([K], np.poly([-1.0 / tau] * order) * tau ** order, (delay_samples + frac) * Ts)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", dt.IllConditionedModel)
+        G = dt.c2d(plant, Ts)
+    if any(issubclass(w.category, dt.IllConditionedModel) for w in caught):
+        return
+    n = G.d + 2 + int(min(20 * order * tau / Ts, 4000))
+    t_end = (n - 1) * Ts
+    exact = dt.simulate(plant, _UnitStep(Ts), t_end).y
+    np.testing.assert_allclose(G.step_response(exact.size), exact, rtol=1e-6, atol=1e-6 * K)

@@ -267,3 +267,14 @@ def test_appendix_a_as_printed_and_corrected():
     assert printed[1] == pytest.approx([2.71, -2.61])     # the printed boundary condition
     # (A.2): the first row of F multiplies du(k-1), so it holds b_1, not b_0 as printed
     assert g.F[0] == pytest.approx([0.05])
+
+
+def test_huge_dead_times_and_horizons_are_refused_up_front():
+    m = dt.DiscreteModel([0.1], [1.0, -0.9], 100_000, 0.1)
+    with pytest.raises(ValueError, match=r"d = 100000 .* GiB"):
+        dt.GPC(m, 10)
+    with pytest.raises(ValueError, match=r"N must be an integer in 1 \.\. 100000"):
+        dt.GPC(dt.DiscreteModel([0.1], [1.0, -0.9], 0, 0.1), 10**7)
+    # the DTC-GPC predicts through the FSP, whose size is linear in the dead time
+    g = dt.DTCGPC(m, 10, Fr=1.0)
+    assert g.G.shape == (10, 1)

@@ -1,5 +1,7 @@
 """J, Ms, DM, PM, RI against closed forms and brute force."""
 
+import warnings
+
 import control
 import numpy as np
 import pytest
@@ -323,3 +325,35 @@ def test_ideal_fsp_delay_margin_against_simulation():
     tails = [np.max(np.abs(dt.simulate(dt.ipdt(1.0, 1.0 + dL), fsp, 40.0, r=1.0).y[-2000:] - 1.0))
              for dL in (0.0020, 0.0026)]
     assert tails[0] < 1e-3 and tails[1] > 1.0
+
+
+# ------------------------------------------- loops that do not roll off, and no loop at all
+@pytest.mark.parametrize("k, plant, stable", [
+    (2.0, "exp(-s)", False),                   # |L| = 2 at every frequency: infinitely many unstable poles
+    (2.0, "(s+2)/(s+1)*exp(-s)", False),       # |L(j inf)| = 2 > 1 (neutral type)
+    (1.0, "exp(-s)", False),                   # |L(j inf)| = 1: poles on the imaginary axis
+    (0.5, "exp(-s)", True),                    # small gain
+    (-0.9, "exp(-s)", True),
+    (0.5, "(s+2)/(s+1)*exp(-s)", True),
+    (0.9, "(s+2)/(s+1)*exp(-s)", False),       # |L(j inf)| < 1 but the crossover is unstable
+])
+def test_stability_of_biproper_loops_with_a_dead_time(k, plant, stable):
+    m = dt.margins(k, plant)
+    assert m.stable is stable
+    if not stable:
+        assert m.DM == 0.0
+    # the same verdict from the sampled loop in simulation: bounded or growing
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", dt.SimulationDiverged)
+        res = dt.simulate(plant, dt.LinearController(([k], [1.0]), Ts=0.01), 150.0)
+    tail = np.abs(res.y[-3000:])
+    grows = bool(res.diverged_at is not None or np.nanmax(tail) > 10 * np.nanmax(np.abs(res.y[:3000])) + 1.0)
+    if k != 1.0:                                  # (on the boundary the sampled loop may go either way)
+        assert grows is (not stable)
+
+
+@pytest.mark.parametrize("plant, stable", [("exp(-s)/(s+1)", True), ("exp(-s)/s", False), ("1/(s-1)", False)])
+def test_margins_of_a_zero_controller(plant, stable):
+    m = dt.margins(0.0, plant)                     # no feedback: the closed loop is the plant
+    assert m.stable is stable and m.Ms == 1.0 and m.crossovers == [] and np.isinf(m.GM)
+    assert m.DM == (np.inf if stable else 0.0)

@@ -33,7 +33,7 @@ Indices
 
 from .limits import Limits, control_interval, output_bounds
 from .plants import DelayedTF, fopdt, ipdt, parse_plant, ufopdt
-from .discretize import DiscreteModel, as_discrete_model, c2d, zoh_state_space
+from .discretize import DiscreteModel, IllConditionedModel, as_discrete_model, c2d, zoh_state_space
 from .controller import Analysable, Controller, DiscreteController, LinearController
 from .fsp import FirstOrderModel, FSPDesign, first_order_model, fsp_tuning
 from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
@@ -58,7 +58,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "DelayedTF", "fopdt", "ipdt", "ufopdt", "parse_plant",
-    "DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model",
+    "DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model", "IllConditionedModel",
     "Controller", "Analysable", "DiscreteController", "LinearController",
     "FirstOrderModel", "FSPDesign", "first_order_model", "fsp_tuning",
     "FilteredSmithPredictor", "SmithPredictor", "robustness_filter",

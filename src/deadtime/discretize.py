@@ -26,6 +26,7 @@ small ``Ts``); :func:`simulate` therefore propagates the plant in state space
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,30 @@ from .plants import as_delayed_tf
 from .polynomials import evaluate_z, tf_to_z, z_to_tf
 from .validation import check_integer, check_sampling_period
 
-__all__ = ["DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model"]
+__all__ = ["DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model", "IllConditionedModel"]
+
+_FORM_RTOL = 1e-6     # relative accuracy the polynomial form must keep, or c2d warns
+
+
+class IllConditionedModel(RuntimeWarning):
+    """Warning: the polynomial form of a sampled model does not hold it to six digits (see :func:`c2d`).
+
+    Parameters
+    ----------
+    *args : object
+        As for any warning: the message, with the error and the frequency where it is largest.
+    **kwargs
+        None are accepted (the constructor is the built-in warning's).
+
+    Examples
+    --------
+    >>> import warnings, deadtime as dt
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     G = dt.c2d("1/(s+1)^8", 0.01)
+    >>> caught[0].category.__name__
+    'IllConditionedModel'
+    """
 
 # A delay within this many sampling periods of a multiple of Ts counts as a multiple,
 # so that 1.0 / 0.1 = 9.999999999999998 gives d = 10 rather than d = 9 plus a tiny fraction.
@@ -137,7 +161,7 @@ class DiscreteModel:
     def dcgain(self):
         """Static gain ``B(1)/A(1)`` (``inf`` for an integrating model)."""
         s = self.a.sum()
-        if abs(s) < 1e-12 * np.abs(self.a).sum():
+        if abs(s) <= 64 * np.finfo(float).eps * np.abs(self.a).sum():     # A(1) = 0 to rounding: an integrator
             return np.inf
         return self.b.sum() / s
 
@@ -383,6 +407,18 @@ def c2d(plant, Ts):
     ValueError
         If the plant has direct feedthrough and less than one sample of dead time.
 
+    Warns
+    -----
+    IllConditionedModel
+        When the polynomial form cannot hold the sampled model to six
+        digits: with a high order and a small ``Ts`` the poles ``e^(p Ts)``
+        crowd near ``z = 1`` and the coefficients of ``A`` lose the
+        information (``1/(s+1)^8`` at ``Ts = 0.01`` is off by 100 %). The
+        check compares the model's frequency response with the exact one of
+        the state-space form at seven frequencies. :func:`deadtime.simulate`
+        is not affected (it propagates the plant in state space); a
+        controller designed on the model is.
+
     Examples
     --------
     >>> from deadtime import ipdt
@@ -434,7 +470,43 @@ def c2d(plant, Ts):
                 "written as y(k) = z^-d B(z^-1) u(k-1) (eq. 2.27); add at least one sample of delay"
             )
         b, d = N[0:n + 1], m - 1
-    return DiscreteModel(b=b, a=a, d=d, Ts=float(Ts))
+    model = DiscreteModel(b=b, a=a, d=d, Ts=float(Ts))
+    err, w_err = _polynomial_form_error(P, model, Phi, G0, G1, C, D, m, theta)
+    if err > _FORM_RTOL:
+        warnings.warn(
+            f"c2d: the polynomial model A(z^-1), B(z^-1) of this order-{n} plant at Ts = {Ts:g} s is off by "
+            f"{err:.2g} (relative) at w = {w_err:.3g} rad/s: its {n} poles e^(p Ts) crowd near z = 1 and the "
+            "coefficients cannot hold them. simulate() is exact (it uses state space), but controllers designed "
+            "on this model inherit the error: sample more slowly or reduce the model's order",
+            IllConditionedModel, stacklevel=2)
+    return model
+
+
+def _polynomial_form_error(P, model, Phi, G0, G1, C, D, m, theta):
+    """Largest relative difference between the model's frequency response and the exact ZOH one, and where.
+
+    The exact response comes from the state-space form of :func:`zoh_state_space`,
+    ``y = [C (zI - Phi)^-1 (Gamma0 + Gamma1 z^-1) + D z^-[theta>0]] z^-m u``, at
+    seven frequencies from well below the slowest pole up to the Nyquist frequency.
+    """
+    n = Phi.shape[0]
+    if n == 0:
+        return 0.0, 0.0
+    Ts = model.Ts
+    corners = [abs(p) for p in P.poles() if abs(p) > 1e-12] + ([1.0 / P.delay] if P.delay > 0 else [])
+    lo = 1e-2 * min(corners + [1.0 / Ts])
+    w = np.logspace(np.log10(lo), np.log10(0.9 * np.pi / Ts), 7)
+    z = np.exp(1j * w * Ts)
+    exact = np.empty(w.size, dtype=complex)
+    eye = np.eye(n)
+    for i, zi in enumerate(z):
+        x = np.linalg.solve(zi * eye - Phi, (G0 + G1 / zi).ravel())
+        exact[i] = ((C @ x).item() + D * (1.0 / zi if theta > 0 else 1.0)) * zi ** (-m)
+    with np.errstate(all="ignore"):
+        rel = np.abs(model.freqresp(w) - exact) / np.abs(exact)
+    rel = np.where(np.isfinite(rel), rel, np.inf)
+    k = int(np.argmax(rel))
+    return float(rel[k]), float(w[k])
 
 
 def as_discrete_model(model, Ts=None):

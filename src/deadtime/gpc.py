@@ -45,6 +45,8 @@ from .validation import check_integer, check_positive
 __all__ = ["GPC", "DTCGPC", "diophantine", "QPInfeasible"]
 
 _SOLVERS = ("daqp", "quadprog", "cvxpy")
+_MAX_HORIZON = 100_000          # samples: far beyond any practical prediction horizon
+_MAX_ENTRIES = 25_000_000       # floats in the free-response matrices (200 MiB)
 
 
 class QPInfeasible(RuntimeWarning):
@@ -226,7 +228,7 @@ class GPC(DiscreteController):
         model = as_discrete_model(model, Ts)
         super().__init__(model.Ts)
         self.model = model
-        self.N = check_integer("N", N, low=1)
+        self.N = check_integer("N", N, low=1, high=_MAX_HORIZON)
         self.Nu = check_integer("Nu", Nu, low=1, high=self.N)
         self.lam = _weights("lam", lam, self.Nu, allow_zero=True)
         self.delta = _weights("delta", delta, self.N, allow_zero=False)
@@ -246,6 +248,14 @@ class GPC(DiscreteController):
         a, b, d = m.a, m.b, m.d
         self.na, self.nb = a.size - 1, b.size - 1
         N, Nu = self.N, self.Nu
+        entries = (d + N + self.na + 1) * (d + self.nb)     # the prediction recursion of F, every row kept
+        if entries > _MAX_ENTRIES:
+            raise ValueError(
+                f"GPC: a dead time of d = {d} samples with N = {N} needs free-response matrices of about "
+                f"{8 * entries / 2**30:.3g} GiB (the free response weighs every past increment inside the dead "
+                f"time, so the size grows like d^2); at most {8 * _MAX_ENTRIES / 2**20:.0f} MiB are allowed. "
+                "Sample more slowly (a larger Ts gives fewer samples of dead time), or use a DTCGPC, whose "
+                "predictor is linear in the dead time")
         self.a_tilde = npoly.polymul(a, [1.0, -1.0])
         # step response of B/A: coefficients of B / A~
         s = _series(b, self.a_tilde, N)

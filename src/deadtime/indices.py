@@ -454,6 +454,12 @@ def _margins(controller, plant, w, exact_dm, dm_only):
     Lw = Lfun(grid)
     if not np.all(np.isfinite(Lw)):
         raise ValueError("the loop response is not finite on the frequency grid (a pole on the jw axis?)")
+    P = as_delayed_tf(plant)
+    if not np.any(Lw):
+        # no feedback at all (C = 0): the closed loop is the plant; nothing crosses, nothing is at risk
+        stable = bool(np.all(P.poles().real < 0)) and c_unstable == 0
+        return Margins(Ms=1.0, w_Ms=float(grid[0]), DM=np.inf if stable else 0.0, PM=np.inf, wc=np.nan,
+                       GM=np.inf, wpc=np.nan, crossovers=[], stable=stable)
 
     # Ms: grid maximum, refined on the neighbouring interval.
     S = 1.0 / np.abs(1.0 + Lw)
@@ -503,9 +509,10 @@ def _margins(controller, plant, w, exact_dm, dm_only):
         Lp = Lfun(np.array([wp]))[0]
         if Lp.real < 0 and 1.0 / abs(Lp) < GM:
             GM, wpc = 1.0 / abs(Lp), float(wp)
-    P = as_delayed_tf(plant)
     open_loop_unstable = int(np.sum(P.poles().real > 1e-9)) + c_unstable
     stable = _sampled_loop_stable(controller, P, dt) if dt else None
+    if stable is None and not dt and P.delay > 0:
+        stable = _neutral_loop_stable(Lfun, grid)
     if stable is None:
         stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
     if stable is False:
@@ -576,6 +583,22 @@ def _sampled_delay_margin(controller, P, estimate, dt, w, rtol=1e-4):
     return float(0.5 * (lo + hi))
 
 
+def _neutral_loop_stable(Lfun, grid):
+    """False when a continuous loop with a dead time keeps a gain of 1 or more at high frequency, else None.
+
+    Then ``1 + L = 0`` is an equation of neutral type whose roots approach
+    the line ``Re s = ln|L(j inf)|/L`` (``L`` the dead time): with
+    ``|L(j inf)| >= 1`` infinitely many of them lie in the closed right
+    half-plane, so the loop is unstable however the rest of the Nyquist plot
+    looks (e.g. ``2 e^{-s}``, or any biproper loop gain above 1 with a delay).
+    """
+    top = grid[-1]
+    far = np.abs(Lfun(np.array([1e3, 1e4, 1e5]) * top))
+    if np.all(far >= 1.0 - 1e-9) and np.ptp(far) <= 1e-6 * far.max():
+        return False
+    return None
+
+
 def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
     """Closed-loop stability of ``1/(1 + L)`` by the Nyquist criterion, counted numerically.
 
@@ -610,10 +633,15 @@ def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
         return None
     delta = float(np.sum(np.angle(vals[1:] / vals[:-1])))
     if not dt:
-        tail = np.abs(vals[-1] - 1.0)
-        if tail >= 0.5:
-            return None  # |L| not small at the top of the grid: cannot close the contour
-        delta += -np.angle(vals[-1])  # from the last point to infinity, 1 + L stays near 1
+        # Close the contour: if |L| < 1 from the top decade of the grid on (checked up to 1e5 times
+        # further), 1 + L keeps a positive real part there and cannot wind around 0; on the large arc
+        # in the right half-plane L -> 0 (a strictly proper loop, or e^{-Ls} -> 0), so what is left is
+        # the turn from 1 + L(j w_top) back to 1.
+        top = w >= w[-1] / 10
+        far = np.abs(Lfun(np.array([1e3, 1e4, 1e5]) * w[-1]))
+        if max(np.max(np.abs(vals[top] - 1.0)), np.max(far)) >= 1.0:
+            return None
+        delta += -np.angle(vals[-1])
     total = 2.0 * delta - n_int * np.pi
     Z = open_loop_unstable - total / (2.0 * np.pi)
     Zr = round(Z)
