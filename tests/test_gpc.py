@@ -278,3 +278,55 @@ def test_huge_dead_times_and_horizons_are_refused_up_front():
     # the DTC-GPC predicts through the FSP, whose size is linear in the dead time
     g = dt.DTCGPC(m, 10, Fr=1.0)
     assert g.G.shape == (10, 1)
+
+
+@pytest.mark.parametrize("Ts, N", [(0.1, 200), (0.2, 100)])
+def test_ill_conditioned_laws_are_reported(Ts, N):
+    # eight poles near z = 1: the law in terms of past outputs has coefficients of 1e7-1e10 that lose their digits
+    with pytest.warns(dt.IllConditionedModel, match=r"sum\(l_y\) = -sum\(v\)"):
+        g = dt.GPC(dt.c2d("exp(-s)/(s+1)^8", Ts), N, 1, 10.0)
+    # ... and the loop really misbehaves: the zero-offset identity is what a steady state needs
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", dt.SimulationDiverged)
+        res = dt.simulate("exp(-s)/(s+1)^8", g, 200.0)
+    assert res.diverged_at is not None or abs(res.y[-1] - 1.0) > 0.01
+
+
+class _Replay(dt.DiscreteController):
+    """Applies a given input sequence, whatever the output."""
+
+    def __init__(self, u, Ts):
+        super().__init__(Ts)
+        self.u, self.k = list(u), 0
+
+    def reset(self):
+        self.k = 0
+
+    def compute(self, r, y):
+        self.k += 1
+        return self.u[min(self.k - 1, len(self.u) - 1)]
+
+
+@settings(max_examples=25, deadline=None)
+@given(order=st.integers(1, 8), Ts=st.floats(0.05, 0.5), N=st.integers(5, 300), lam=st.floats(0.1, 100.0),
+       seed=st.integers(0, 2**16))
+def test_gpc_predictions_are_right_or_it_says_they_are_not(order, Ts, N, lam, seed):
+    # orders 1-8, horizons up to 300: the free response equals the exact plant's future with the input held
+    plant = dt.DelayedTF([1.0], np.poly([-1.0] * order), 1.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", dt.IllConditionedModel)
+        g = dt.GPC(dt.c2d(plant, Ts), N, 1, lam)
+    if any(issubclass(w.category, dt.IllConditionedModel) for w in caught):
+        return
+    assert abs(g.l_y.sum() + g.v.sum()) <= 1e-6 * abs(g.v.sum())
+    d, k0 = g.model.d, 30
+    rng = np.random.default_rng(seed)
+    u = np.concatenate([rng.normal(0.0, 1.0, k0), np.zeros(d + N + 2)])
+    u[k0:] = u[k0 - 1]                                   # du = 0 from k0 on: the free response
+    res = dt.simulate(plant, _Replay(u, Ts), (k0 + d + N + 1) * Ts)
+    du = np.diff(np.concatenate([[0.0], res.u_applied]))
+    y1 = np.array([res.y[k0 - i] if k0 - i >= 0 else 0.0 for i in range(g.na + 1)])
+    u1 = np.array([du[k0 - 1 - i] if k0 - 1 - i >= 0 else 0.0 for i in range(g.F.shape[1])])
+    f = g.free_response(y1, u1)
+    future = res.y[k0 + d + 1:k0 + d + N + 1]
+    np.testing.assert_allclose(f, future, rtol=0, atol=1e-6 * max(1.0, np.max(np.abs(res.y))))

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 
 from .controller import DiscreteController, LinearController
-from .discretize import DiscreteModel, as_discrete_model
+from .discretize import DiscreteModel, IllConditionedModel, as_discrete_model
 from .limits import Limits, limit_code
 from .polynomials import count_zeros_in_unit_disc, evaluate_z
 from .smith import FilteredSmithPredictor
@@ -47,6 +47,7 @@ __all__ = ["GPC", "DTCGPC", "diophantine", "QPInfeasible"]
 _SOLVERS = ("daqp", "quadprog", "cvxpy")
 _MAX_HORIZON = 100_000          # samples: far beyond any practical prediction horizon
 _MAX_ENTRIES = 25_000_000       # floats in the free-response matrices (200 MiB)
+_LAW_RTOL = 1e-6                # accuracy the unconstrained law must keep, or GPC warns
 
 
 class QPInfeasible(RuntimeWarning):
@@ -201,6 +202,19 @@ class GPC(DiscreteController):
         ``u(k-1)`` is inside the magnitude limits), the unconstrained move
         clipped to the increment and magnitude limits.
 
+    Raises
+    ------
+    ValueError
+        For a dead time and horizon whose free-response matrices would exceed
+        200 MiB (they grow like ``d^2``), or ``N`` above 100,000.
+
+    Warns
+    -----
+    IllConditionedModel
+        When the law's zero-offset identity ``sum(l_y) = -sum(v)`` holds to
+        less than 1e-6: the predictor in terms of past outputs has lost its
+        digits (high order, poles near ``z = 1``, long horizons).
+
     Examples
     --------
     The fast GPC of section 3.2.2 for ``e^-s/s`` at 0.1 s (eq. 3.30):
@@ -276,6 +290,17 @@ class GPC(DiscreteController):
         self.l_y = -k1 @ self.S
         self.l_u = -k1 @ self.F
         self.v = k1.copy()
+        # With integral action a constant output equal to the reference gives du = 0: sum(l_y) = -sum(v)
+        # exactly. The residual of that identity measures the digits the output-history form has lost.
+        v_sum = float(np.sum(self.v))
+        residual = abs(float(np.sum(self.l_y)) + v_sum) / max(abs(v_sum), 1e-300)
+        if residual > _LAW_RTOL:
+            warnings.warn(
+                f"GPC: the law's coefficients reach {np.max(np.abs(self.l_y)):.2g} and have lost their accuracy "
+                f"(sum(l_y) = -sum(v) holds only to {residual:.2g}, relative): the CARIMA predictor in terms of "
+                f"past outputs is ill-conditioned for this order-{self.na} model at Ts = {m.Ts:g} s with N = {N} "
+                "(poles crowding near z = 1). The loop will not behave as designed (a steady-state error, or "
+                "instability); sample more slowly or reduce the model's order", IllConditionedModel, stacklevel=3)
 
     def _free_matrices(self, n):
         """Rows 1..n of the prediction recursion (future increments set to zero).

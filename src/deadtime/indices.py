@@ -633,13 +633,12 @@ def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
         return None
     delta = float(np.sum(np.angle(vals[1:] / vals[:-1])))
     if not dt:
-        # Close the contour: if |L| < 1 from the top decade of the grid on (checked up to 1e5 times
-        # further), 1 + L keeps a positive real part there and cannot wind around 0; on the large arc
-        # in the right half-plane L -> 0 (a strictly proper loop, or e^{-Ls} -> 0), so what is left is
-        # the turn from 1 + L(j w_top) back to 1.
-        top = w >= w[-1] / 10
-        far = np.abs(Lfun(np.array([1e3, 1e4, 1e5]) * w[-1]))
-        if max(np.max(np.abs(vals[top] - 1.0)), np.max(far)) >= 1.0:
+        # Close the contour: if |L| < 1 from the top of the grid on (sampled up to 1e5 times further),
+        # 1 + L keeps a positive real part there and cannot wind around 0; on the large arc in the right
+        # half-plane L -> 0 (a strictly proper loop, or e^{-Ls} -> 0), so what is left is the turn from
+        # 1 + L(j w_top) back to 1.
+        beyond = np.abs(Lfun(np.logspace(0.0, 5.0, 26) * w[-1]))
+        if np.max(beyond) >= 1.0:
             return None
         delta += -np.angle(vals[-1])
     total = 2.0 * delta - n_int * np.pi
