@@ -619,3 +619,55 @@ def test_grade_timeout_gives_zero(course, tmp_path):
     rows = grade_submissions(tmp_path / "subs", sol, None, timeout=2, verbose=False)
     assert [(r.exercise, r.points, r.max_points) for r in rows] == [("TOTAL", 0, 5)]
     assert rows[0].message.startswith("timed out: a cell ran longer than the 2 s limit")
+
+
+def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(course, tmp_path):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    subs = tmp_path / "submissions"
+    nb_name = f"{NAME}.ipynb"
+    # an honest student, graded in the same run
+    honest = nbformat.read(out / nb_name, as_version=4)
+    by_id(honest)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
+    by_id(honest)["ex2-code"]["source"] = "gain = 3.0"
+    _write(honest, subs / "honest" / nb_name)
+    bad = {
+        "link": None,                                             # a symbolic link to the solutions
+        "binary": b"\x89PNG\r\n\x1a\n\x00\x00garbage",
+        "empty": b"",
+        "list": b"[1, 2, 3]",
+        "future": json.dumps({"nbformat": 99, "nbformat_minor": 0, "metadata": {}, "cells": []}).encode(),
+        "old": json.dumps({"nbformat": 2, "nbformat_minor": 0, "metadata": {}, "worksheets": []}).encode(),
+        "noversion": json.dumps({"cells": [], "metadata": {}}).encode(),
+        "truncated": nbformat.writes(honest).encode()[:200],
+    }
+    for student, content in bad.items():
+        (subs / student).mkdir(parents=True)
+        if content is None:
+            (subs / student / nb_name).symlink_to(sol / nb_name)
+        else:
+            (subs / student / nb_name).write_bytes(content)
+    scores = tmp_path / "scores.csv"
+    rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores), "--timeout", "60"])
+    assert rc == 0
+    with open(scores, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    total = {r["student"]: r for r in rows if r["exercise"] == "TOTAL"}
+    assert set(total) == {"honest", *bad}
+    assert total["honest"]["points"] == total["honest"]["max_points"] == "5"
+    expected = {"link": "symbolic link", "binary": "not UTF-8", "empty": "empty", "list": "not a notebook (a list",
+                "future": "format 99.0 that cannot be read", "noversion": "nbformat version is None",
+                "old": "0 of 2 checks passed",                    # an empty notebook of format 2 is read
+                "truncated": "not valid JSON (line"}
+    for student, words in expected.items():
+        assert total[student]["points"] == "0" and words in total[student]["message"], (student, total[student])
+    assert not list(tmp_path.glob("submissions/**/.scores*"))          # no temporary file left behind
+    assert not list(tmp_path.glob(".scores.csv.tmp-*"))
+
+
+@pytest.mark.parametrize("bad", ["0", "-1", "nan", "inf", "soon"])
+def test_grade_timeout_must_be_positive_seconds(bad, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["grade", str(tmp_path), "--timeout", bad])
+    assert exc.value.code == 2
+    assert "seconds" in capsys.readouterr().err

@@ -22,6 +22,17 @@ import sys
 __all__ = ["main", "build_parser"]
 
 
+def _positive_seconds(text: str) -> float:
+    """``--timeout``: a number of seconds > 0 (0 or a negative number would mean no limit by accident)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not value > 0 or value != value or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"the time limit must be a finite number of seconds > 0, got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``deadtime-exercises``.
 
@@ -87,8 +98,8 @@ def build_parser() -> argparse.ArgumentParser:
     grd.add_argument("--solutions", default="exercises/solutions",
                      help="folder of the source notebooks, with solutions and hidden checks (default: %(default)s)")
     grd.add_argument("--out", default="scores.csv", help="CSV file to write (default: %(default)s)")
-    grd.add_argument("--timeout", type=float, default=120,
-                     help="time limit per cell, in seconds; a notebook exceeding it gets 0 points "
+    grd.add_argument("--timeout", type=_positive_seconds, default=120,
+                     help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a notebook exceeding it gets 0 points "
                           "(default: %(default)s)")
     grd.add_argument("--kernel", default="python3", help="Jupyter kernel to use (default: %(default)s)")
     grd.add_argument("--executed", metavar="DIR", default=None,

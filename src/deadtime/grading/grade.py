@@ -70,6 +70,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import math
 import dataclasses
 import json
 import os
@@ -108,6 +109,7 @@ __all__ = [
 RESULTS_MARKER = "__DEADTIME_RESULTS__"
 CSV_COLUMNS = ("student", "notebook", "exercise", "points", "max_points", "passed", "message")
 _MAX_MESSAGE = 500
+_MAX_NOTEBOOK_BYTES = 64 * 2**20
 
 _SETUP_SOURCE = "from deadtime import grading"
 _RESULTS_SOURCE = (
@@ -369,6 +371,49 @@ def _first_line(cell) -> str:
     return ""
 
 
+def _read_submission(path: Path, base_dir: Path | None):
+    """``(notebook, None)``, or ``(None, why it cannot be graded)`` in words a student understands."""
+    if path.is_symlink() or (base_dir is not None and _links_out(path, Path(base_dir))):
+        return None, "it is a symbolic link (submit the notebook file itself)"
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        return None, f"could not read the file: {exc.strerror or exc}"
+    if not raw.strip():
+        return None, "the file is empty (0 bytes of notebook)"
+    if len(raw) > _MAX_NOTEBOOK_BYTES:
+        return None, (f"the notebook is {len(raw) / 2**20:.0f} MiB, more than the {_MAX_NOTEBOOK_BYTES / 2**20:.0f} MiB "
+                      "allowed (clear the outputs before submitting)")
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        return None, "not a notebook: the file is not UTF-8 text (was another file renamed to .ipynb?)"
+    except json.JSONDecodeError as exc:
+        return None, f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); the file may be truncated"
+    if not isinstance(data, dict) or "cells" not in data and "worksheets" not in data:
+        return None, f"valid JSON, but not a notebook (a {type(data).__name__} without cells)"
+    version = data.get("nbformat")
+    if not isinstance(version, int) or isinstance(version, bool):
+        return None, f"valid JSON, but not a notebook: its nbformat version is {version!r}, not a whole number"
+    try:
+        nb = nbformat.reads(raw.decode("utf-8"), as_version=4)
+    except Exception as exc:  # noqa: BLE001 - nbformat raises a handful of types here
+        minor = data.get("nbformat_minor")
+        return None, (f"a notebook of format {version}.{minor} that cannot be read as format 4 "
+                      f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
+    return nb, None
+
+
+def _links_out(path: Path, base_dir: Path) -> bool:
+    """True if ``path`` or a folder between it and ``base_dir`` is a symbolic link."""
+    p = path
+    while p != base_dir and p != p.parent:
+        if p.is_symlink():
+            return True
+        p = p.parent
+    return base_dir.is_symlink()
+
+
 def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str) -> str | None:
     """Execute ``nb`` in place; return None, or the reason why it could not be executed."""
     from nbclient import NotebookClient
@@ -376,7 +421,7 @@ def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str) -> str 
 
     client = NotebookClient(
         nb,
-        timeout=int(timeout) if timeout and timeout > 0 else None,
+        timeout=None if timeout is None else max(1, math.ceil(timeout)),     # nbclient counts whole seconds
         kernel_name=kernel_name,
         allow_errors=True,
         record_timing=False,
@@ -514,7 +559,9 @@ def grade_notebook(
         that data files next to the notebook are found); it must contain
         ``path``.  Default None: only the notebook is copied.
     timeout : float or None, optional, keyword-only
-        Time limit per cell, in seconds (None or 0: no limit).  Default 120.
+        Time limit per cell, in seconds, ``> 0`` (rounded up to a whole
+        second, the resolution of the kernel client); None: no limit.
+        Default 120.
     kernel_name : str, optional, keyword-only
         Jupyter kernel to run; default ``"python3"``.
     executed_path : str or os.PathLike, optional, keyword-only
@@ -561,11 +608,11 @@ def grade_notebook(
     for cell in source.cells:
         if is_check_cell(cell) and TAG_SOLUTION_ONLY not in cell_tags(cell):
             static_max += sum(p for _, p in find_checks(cell_source(cell))[0])
-    try:
-        submission = nbformat.read(os.fspath(path), as_version=4)
-    except Exception as exc:  # noqa: BLE001 - invalid JSON, not a notebook...
-        kind = "not valid JSON" if isinstance(exc, ValueError) else type(exc).__name__
-        return fatal(f"could not read the notebook ({kind}): {exc}", static_max)
+    if timeout is not None and not timeout > 0:
+        raise ValueError(f"timeout must be a number of seconds > 0, or None for no limit; got {timeout!r}")
+    submission, problem = _read_submission(path, base_dir)
+    if problem:
+        return fatal(f"could not read the notebook: {problem}", static_max)
     try:
         nb, plan = build_grading_notebook(submission, source)
     except Exception as exc:  # noqa: BLE001
@@ -575,8 +622,11 @@ def grade_notebook(
         work = Path(tmp) / "work"
         if base_dir is not None:
             base_dir = Path(base_dir)
-            shutil.copytree(base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-            workdir = work / path.resolve().parent.relative_to(base_dir.resolve())
+            try:
+                shutil.copytree(base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+            except (OSError, shutil.Error) as exc:
+                return fatal(f"could not copy the student's folder: {exc}", plan.max_points)
+            workdir = work / path.parent.relative_to(base_dir)
         else:
             work.mkdir()
             shutil.copy2(path, work / path.name)
@@ -694,10 +744,12 @@ def write_csv(rows: list[ScoreRow], out: str | os.PathLike) -> None:
     out = Path(out)
     if out.parent != Path("."):
         out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="", encoding="utf-8") as fh:
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    with open(tmp, "w", newline="", encoding="utf-8") as fh:       # written whole, then renamed: never half a file
         writer = csv.writer(fh)
         writer.writerow(CSV_COLUMNS)
         writer.writerows(r.as_csv() for r in rows)
+    os.replace(tmp, out)
 
 
 def _print_summary(rows: list[ScoreRow]) -> None:
@@ -807,18 +859,24 @@ def grade_submissions(
             continue
         if verbose:
             print(f"grading {student}/{notebook}", file=sys.stderr, flush=True)
-        rows.extend(
-            grade_notebook(
-                path,
-                source,
-                student=student,
-                notebook=notebook,
-                base_dir=base_dir,
-                timeout=timeout,
-                kernel_name=kernel_name,
-                executed_path=(Path(executed) / student / notebook) if executed else None,
+        try:
+            rows.extend(
+                grade_notebook(
+                    path,
+                    source,
+                    student=student,
+                    notebook=notebook,
+                    base_dir=base_dir,
+                    timeout=timeout,
+                    kernel_name=kernel_name,
+                    executed_path=(Path(executed) / student / notebook) if executed else None,
+                )
             )
-        )
+        except ValueError:
+            raise                         # a bad argument of this call (e.g. the timeout): the same for everyone
+        except Exception as exc:  # noqa: BLE001 - one submission must never stop the others
+            rows.append(ScoreRow(student, notebook, "TOTAL", 0, 0, False,
+                                 _short(f"the grader failed on this submission: {type(exc).__name__}: {exc}")))
     rows.sort(key=lambda r: (r.student, r.notebook))  # stable: keeps the checks' order
     if out is not None:
         write_csv(rows, out)
