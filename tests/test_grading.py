@@ -559,7 +559,7 @@ def test_grade_submissions(course, tmp_path, capsys):
     start = time.monotonic()
     rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores),
                    "--timeout", "60", "--executed", str(executed)])
-    assert rc == 0
+    assert rc == 3                         # dave's file is not JSON and erin's exercise is unknown: not graded
     assert time.monotonic() - start < 45
 
     # the submissions are untouched (nothing written, nothing added)
@@ -648,10 +648,19 @@ def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(cou
         else:
             (subs / student / nb_name).write_bytes(content)
     scores = tmp_path / "scores.csv"
+    (subs / "honest" / "old").mkdir()
+    _write(honest, subs / "honest" / "old" / nb_name)                # a second copy: not graded, and said so
     rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores), "--timeout", "60"])
-    assert rc == 0
+    assert rc == 3                                                    # some submissions could not be graded
     with open(scores, newline="") as fh:
         rows = list(csv.DictReader(fh))
+    copy = [r for r in rows if r["notebook"] == f"old/{nb_name}"]
+    assert len(copy) == 1 and copy[0]["points"] == "0" and f"only {nb_name} is graded" in copy[0]["message"]
+    rows = [r for r in rows if r["notebook"] == nb_name]
+    report = json.loads(scores.with_suffix(".json").read_text())
+    assert report["honest"][nb_name]["graded"] is True and report["honest"][f"old/{nb_name}"]["graded"] is False
+    assert report["link"][nb_name]["checks"] == [] and "symbolic link" in report["link"][nb_name]["message"]
+    assert [c["passed"] for c in report["honest"][nb_name]["checks"]] == [True, True]
     total = {r["student"]: r for r in rows if r["exercise"] == "TOTAL"}
     assert set(total) == {"honest", *bad}
     assert total["honest"]["points"] == total["honest"]["max_points"] == "5"

@@ -8,7 +8,9 @@
 
 Exit codes: 0 success; 1 ``generate`` reported a problem (an error, or with
 ``--check`` a student version that is missing, out of date or modified) or
-``grade`` could not start (no submissions/solutions folder); 2 usage error.
+``grade`` could not start (no submissions/solutions folder); 2 usage error;
+3 ``grade`` finished, but some submissions could not be graded (unreadable,
+not run, a second copy: their rows say why; they are listed on stderr).
 Note that skipping a modified student version is only a warning (exit 0).
 See :mod:`deadtime.grading.generate` and :mod:`deadtime.grading.grade` for
 the conventions and the output formats.
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 __all__ = ["main", "build_parser"]
 
@@ -101,6 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
     grd.add_argument("--timeout", type=_positive_seconds, default=120,
                      help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a notebook exceeding it gets 0 points "
                           "(default: %(default)s)")
+    grd.add_argument("--report", default=None,
+                     help="JSON report with every check's message (default: the CSV's name with .json)")
     grd.add_argument("--kernel", default="python3", help="Jupyter kernel to use (default: %(default)s)")
     grd.add_argument("--executed", metavar="DIR", default=None,
                      help="also save the executed notebooks as DIR/<student>/<notebook>")
@@ -178,14 +183,23 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "grade":
         from .grade import grade_submissions
 
+        from .grade import not_graded
+
+        report = args.report or str(Path(args.out).with_suffix(".json"))
         try:
-            grade_submissions(
+            rows = grade_submissions(
                 args.submissions, args.solutions, args.out,
-                timeout=args.timeout, kernel_name=args.kernel, executed=args.executed,
+                timeout=args.timeout, kernel_name=args.kernel, executed=args.executed, report=report,
             )
         except FileNotFoundError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
+        failed = not_graded(rows)
+        if failed:
+            print(f"{len(failed)} submission(s) could not be graded (see their messages):", file=sys.stderr)
+            for r in failed:
+                print(f"  {r.student}/{r.notebook}: {r.message}", file=sys.stderr)
+            return 3
         return 0
     return 2  # pragma: no cover - argparse enforces the choices
 

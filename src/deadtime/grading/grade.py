@@ -104,6 +104,8 @@ __all__ = [
     "grade_notebook",
     "grade_submissions",
     "write_csv",
+    "write_report",
+    "not_graded",
 ]
 
 RESULTS_MARKER = "__DEADTIME_RESULTS__"
@@ -752,6 +754,81 @@ def write_csv(rows: list[ScoreRow], out: str | os.PathLike) -> None:
     os.replace(tmp, out)
 
 
+def not_graded(rows: list[ScoreRow]) -> list[ScoreRow]:
+    """The TOTAL rows of the notebooks that could not be graded at all (unreadable, not run, a duplicate...).
+
+    A notebook that ran has one row per check before its TOTAL row; one
+    that could not be read or run has its TOTAL row alone, whose message
+    says why.
+
+    Parameters
+    ----------
+    rows : list of ScoreRow
+        The rows of :func:`grade_submissions`.
+
+    Returns
+    -------
+    list of ScoreRow
+
+    Examples
+    --------
+    >>> from deadtime.grading.grade import ScoreRow, not_graded
+    >>> rows = [ScoreRow("a", "01.ipynb", "ex1", 1, 1, True), ScoreRow("a", "01.ipynb", "TOTAL", 1, 1, True),
+    ...         ScoreRow("b", "01.ipynb", "TOTAL", 0, 0, False, "could not read the notebook: empty")]
+    >>> [r.student for r in not_graded(rows)]
+    ['b']
+    """
+    checked = {(r.student, r.notebook) for r in rows if r.exercise != "TOTAL"}
+    return [r for r in rows if r.exercise == "TOTAL" and (r.student, r.notebook) not in checked]
+
+
+def write_report(rows: list[ScoreRow], out: str | os.PathLike) -> None:
+    """Write ``rows`` as JSON: per student and notebook, the total and every check with its message.
+
+    Written whole to a temporary file and then renamed, like :func:`write_csv`.
+
+    Parameters
+    ----------
+    rows : list of ScoreRow
+        The rows of :func:`grade_submissions`.
+    out : str or os.PathLike
+        The JSON file to write.
+
+    Examples
+    --------
+    >>> import json, tempfile
+    >>> from pathlib import Path
+    >>> from deadtime.grading.grade import ScoreRow, write_report
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = Path(tmp.name) / "scores.json"
+    >>> write_report([ScoreRow("a", "01.ipynb", "ex1", 0, 2, False, "`x` is still None"),
+    ...               ScoreRow("a", "01.ipynb", "TOTAL", 0, 2, False, "0 of 1 checks passed")], path)
+    >>> data = json.loads(path.read_text())
+    >>> data["a"]["01.ipynb"]["checks"][0]["message"], data["a"]["01.ipynb"]["graded"]
+    ('`x` is still None', True)
+    >>> tmp.cleanup()
+    """
+    out = Path(out)
+    skipped = {(r.student, r.notebook) for r in not_graded(rows)}
+    data: dict = {}
+    for r in rows:
+        entry = data.setdefault(r.student, {}).setdefault(r.notebook, {"checks": []})
+        if r.exercise == "TOTAL":
+            entry.update(points=r.points, max_points=r.max_points, message=r.message,
+                         graded=(r.student, r.notebook) not in skipped)
+        else:
+            entry["checks"].append(dataclasses.asdict(r) | {"student": None, "notebook": None})
+    for nbs in data.values():
+        for entry in nbs.values():
+            for c in entry["checks"]:
+                del c["student"], c["notebook"]
+    if out.parent != Path("."):
+        out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    os.replace(tmp, out)
+
+
 def _print_summary(rows: list[ScoreRow]) -> None:
     totals = [r for r in rows if r.exercise == "TOTAL"]
     students: dict[str, list[ScoreRow]] = {}
@@ -775,6 +852,7 @@ def grade_submissions(
     kernel_name: str = "python3",
     executed: str | os.PathLike | None = None,
     verbose: bool = True,
+    report: str | os.PathLike | None = None,
 ) -> list[ScoreRow]:
     """Grade every notebook in ``submissions``; write the CSV ``out`` (unless None); return the rows.
 
@@ -807,11 +885,16 @@ def grade_submissions(
     verbose : bool, optional, keyword-only
         Print progress (stderr) and a summary per student (stdout); default
         True.
+    report : str or os.PathLike, optional, keyword-only
+        Also write the rows as a JSON report (see :func:`write_report`),
+        when ``out`` is written; default None.
 
     Returns
     -------
     list of ScoreRow
-        All rows, as written to ``out``.
+        All rows, as written to ``out``. A notebook appears more than once in
+        a student's folder: the copy nearest the top is graded and each
+        other copy gets a TOTAL row that says so.
 
     Raises
     ------
@@ -847,7 +930,17 @@ def grade_submissions(
         raise FileNotFoundError(f"no source notebooks (*.ipynb) in {solutions}")
 
     rows: list[ScoreRow] = []
-    for student, notebook, path, base_dir in find_submissions(submissions):
+    found = list(find_submissions(submissions))
+    # the same exercise twice in one student's folder: the one nearest the top is graded, the others say so
+    graded_as: dict[tuple[str, str], str] = {}
+    for student, notebook, path, _ in sorted(found, key=lambda f: (f[0], f[1].count("/"), f[1])):
+        graded_as.setdefault((student, path.name), notebook)
+    for student, notebook, path, base_dir in found:
+        first = graded_as[(student, path.name)]
+        if first != notebook:
+            rows.append(ScoreRow(student, notebook, "TOTAL", 0, 0, False,
+                                 _short(f"a second copy of {path.name}: only {first} is graded")))
+            continue
         source = sources.get(path.name)
         if source is None:
             rows.append(
@@ -880,6 +973,8 @@ def grade_submissions(
     rows.sort(key=lambda r: (r.student, r.notebook))  # stable: keeps the checks' order
     if out is not None:
         write_csv(rows, out)
+        if report is not None:
+            write_report(rows, report)
     if verbose:
         _print_summary(rows)
         if out is not None:
