@@ -680,3 +680,22 @@ def test_grade_timeout_must_be_positive_seconds(bad, tmp_path, capsys):
         cli.main(["grade", str(tmp_path), "--timeout", bad])
     assert exc.value.code == 2
     assert "seconds" in capsys.readouterr().err
+
+
+def test_parallel_grading_gives_the_same_rows(course, tmp_path):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    nb_name = f"{NAME}.ipynb"
+    subs = tmp_path / "submissions"
+    good = nbformat.read(out / nb_name, as_version=4)
+    by_id(good)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
+    _write(good, subs / "ann" / nb_name)
+    _write(nbformat.read(out / nb_name, as_version=4), subs / "ben" / nb_name)
+    (subs / "cy").mkdir()
+    (subs / "cy" / nb_name).write_text("not a notebook")
+    serial = grade_submissions(subs, sol, None, timeout=60, verbose=False)
+    parallel = grade_submissions(subs, sol, None, timeout=60, verbose=False, jobs=3)
+    assert parallel == serial
+    assert [r.points for r in serial if r.exercise == "TOTAL"] == [2, 0, 0]     # ann solved ex1 (2 points)
+    with pytest.raises(ValueError, match="jobs"):
+        grade_submissions(subs, sol, None, jobs=0, verbose=False)

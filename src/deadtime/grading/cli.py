@@ -4,7 +4,8 @@
 
     deadtime-exercises generate [--solutions exercises/solutions] [--out exercises] [--force] [--check] [NAMES...]
     deadtime-exercises grade SUBMISSIONS [--solutions exercises/solutions] [--out scores.csv]
-                             [--timeout 120] [--executed DIR] [--kernel python3]
+                             [--timeout 120] [--jobs 1] [--report scores.json] [--executed DIR]
+                             [--kernel python3]
 
 Exit codes: 0 success; 1 ``generate`` reported a problem (an error, or with
 ``--check`` a student version that is missing, out of date or modified) or
@@ -33,6 +34,17 @@ def _positive_seconds(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
     if not value > 0 or value != value or value == float("inf"):
         raise argparse.ArgumentTypeError(f"the time limit must be a finite number of seconds > 0, got {text}")
+    return value
+
+
+def _whole_number(text: str) -> int:
+    """``--jobs``: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--jobs must be at least 1, got {value}")
     return value
 
 
@@ -104,6 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     grd.add_argument("--timeout", type=_positive_seconds, default=120,
                      help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a notebook exceeding it gets 0 points "
                           "(default: %(default)s)")
+    grd.add_argument("--jobs", type=_whole_number, default=1,
+                     help="notebooks graded at the same time (default: %(default)s)")
     grd.add_argument("--report", default=None,
                      help="JSON report with every check's message (default: the CSV's name with .json)")
     grd.add_argument("--kernel", default="python3", help="Jupyter kernel to use (default: %(default)s)")
@@ -190,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
             rows = grade_submissions(
                 args.submissions, args.solutions, args.out,
                 timeout=args.timeout, kernel_name=args.kernel, executed=args.executed, report=report,
+                jobs=args.jobs,
             )
         except FileNotFoundError as exc:
             print(f"error: {exc}", file=sys.stderr)

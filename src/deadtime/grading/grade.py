@@ -754,6 +754,15 @@ def write_csv(rows: list[ScoreRow], out: str | os.PathLike) -> None:
     os.replace(tmp, out)
 
 
+def _grade_task(task: dict) -> list[ScoreRow]:
+    """:func:`grade_notebook` for one submission; whatever goes wrong becomes that submission's row."""
+    try:
+        return grade_notebook(**task)
+    except Exception as exc:  # noqa: BLE001 - one submission must never stop the others
+        return [ScoreRow(task["student"], task["notebook"], "TOTAL", 0, 0, False,
+                         _short(f"the grader failed on this submission: {type(exc).__name__}: {exc}"))]
+
+
 def not_graded(rows: list[ScoreRow]) -> list[ScoreRow]:
     """The TOTAL rows of the notebooks that could not be graded at all (unreadable, not run, a duplicate...).
 
@@ -853,6 +862,7 @@ def grade_submissions(
     executed: str | os.PathLike | None = None,
     verbose: bool = True,
     report: str | os.PathLike | None = None,
+    jobs: int = 1,
 ) -> list[ScoreRow]:
     """Grade every notebook in ``submissions``; write the CSV ``out`` (unless None); return the rows.
 
@@ -888,6 +898,9 @@ def grade_submissions(
     report : str or os.PathLike, optional, keyword-only
         Also write the rows as a JSON report (see :func:`write_report`),
         when ``out`` is written; default None.
+    jobs : int, optional, keyword-only
+        How many notebooks are graded at the same time (worker processes,
+        each driving its own kernel); default 1. The rows do not depend on it.
 
     Returns
     -------
@@ -901,6 +914,8 @@ def grade_submissions(
     FileNotFoundError
         If ``submissions`` is not a folder or ``solutions`` holds no
         ``*.ipynb``.
+    ValueError
+        For a ``timeout`` that is not > 0 or a ``jobs`` below 1.
 
     Examples
     --------
@@ -929,7 +944,12 @@ def grade_submissions(
     if not sources:
         raise FileNotFoundError(f"no source notebooks (*.ipynb) in {solutions}")
 
+    if timeout is not None and not timeout > 0:
+        raise ValueError(f"timeout must be a number of seconds > 0, or None for no limit; got {timeout!r}")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be a whole number >= 1 (notebooks graded at the same time), got {jobs!r}")
     rows: list[ScoreRow] = []
+    tasks: list[dict] = []
     found = list(find_submissions(submissions))
     # the same exercise twice in one student's folder: the one nearest the top is graded, the others say so
     graded_as: dict[tuple[str, str], str] = {}
@@ -950,26 +970,25 @@ def grade_submissions(
                 )
             )
             continue
-        if verbose:
-            print(f"grading {student}/{notebook}", file=sys.stderr, flush=True)
-        try:
-            rows.extend(
-                grade_notebook(
-                    path,
-                    source,
-                    student=student,
-                    notebook=notebook,
-                    base_dir=base_dir,
-                    timeout=timeout,
-                    kernel_name=kernel_name,
-                    executed_path=(Path(executed) / student / notebook) if executed else None,
-                )
-            )
-        except ValueError:
-            raise                         # a bad argument of this call (e.g. the timeout): the same for everyone
-        except Exception as exc:  # noqa: BLE001 - one submission must never stop the others
-            rows.append(ScoreRow(student, notebook, "TOTAL", 0, 0, False,
-                                 _short(f"the grader failed on this submission: {type(exc).__name__}: {exc}")))
+        tasks.append(dict(path=path, source_path=source, student=student, notebook=notebook, base_dir=base_dir,
+                          timeout=timeout, kernel_name=kernel_name,
+                          executed_path=(Path(executed) / student / notebook) if executed else None))
+    if jobs == 1 or len(tasks) < 2:
+        for task in tasks:
+            if verbose:
+                print(f"grading {task['student']}/{task['notebook']}", file=sys.stderr, flush=True)
+            rows.extend(_grade_task(task))
+    else:
+        # each notebook runs in its own kernel process already; the workers only drive them
+        import concurrent.futures
+        import multiprocessing
+
+        with concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(_grade_task, task) for task in tasks]
+            for task, fut in zip(tasks, futures):
+                rows.extend(fut.result())
+                if verbose:
+                    print(f"graded {task['student']}/{task['notebook']}", file=sys.stderr, flush=True)
     rows.sort(key=lambda r: (r.student, r.notebook))  # stable: keeps the checks' order
     if out is not None:
         write_csv(rows, out)
