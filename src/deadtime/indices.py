@@ -411,7 +411,14 @@ def margins(controller, plant, w=None, *, exact_dm=True):
 
     Stability (``Margins.stable``) is decided by the Nyquist criterion,
     counted numerically, or, for a sampled loop whose controller exposes its
-    polynomials, from the closed-loop characteristic polynomial.
+    polynomials, from the closed-loop characteristic polynomial. A
+    continuous loop with a dead time whose gain does not fall below 1 at
+    high frequency (a biproper plant, or ``K e^{-s}`` with ``|K| >= 1``) is
+    unstable whatever its crossovers: ``1 + L = 0`` is then of neutral type,
+    with infinitely many roots in the closed right half-plane. The count is
+    closed at the top of the grid only if ``|L| < 1`` beyond it; otherwise
+    ``stable`` is None. A zero controller gives the plant's own stability
+    (no crossovers, ``Ms = 1``).
 
     Examples
     --------
