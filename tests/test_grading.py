@@ -699,3 +699,21 @@ def test_parallel_grading_gives_the_same_rows(course, tmp_path):
     assert [r.points for r in serial if r.exercise == "TOTAL"] == [2, 0, 0]     # ann solved ex1 (2 points)
     with pytest.raises(ValueError, match="jobs"):
         grade_submissions(subs, sol, None, jobs=0, verbose=False)
+
+
+def test_student_copy_has_the_course_and_no_solutions(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    copy = tmp_path / "course"
+    assert cli.main(["student-copy", str(copy), "--root", str(root)]) == 0
+    assert not (copy / "exercises" / "solutions").exists()
+    assert not (copy / "tests").exists() and (copy / "src" / "deadtime" / "__init__.py").is_file()
+    assert (copy / "book" / "dtc" / "smith.ipynb").is_file() and (copy / "requirements.txt").is_file()
+    exercises = sorted(p.name for p in (copy / "exercises").glob("*.ipynb"))
+    assert exercises == sorted(p.name for p in (root / "exercises" / "solutions").glob("*.ipynb"))
+    for name in exercises:
+        mine = nbformat.read(copy / "exercises" / name, as_version=4)
+        shipped = nbformat.read(root / "exercises" / name, as_version=4)      # the committed student version
+        assert [c.source for c in mine.cells] == [c.source for c in shipped.cells]
+        assert not any("### BEGIN SOLUTION" in c.source or "hidden" in c.metadata.get("tags", []) for c in mine.cells)
+    # never into an existing folder
+    assert cli.main(["student-copy", str(copy), "--root", str(root)]) == 1

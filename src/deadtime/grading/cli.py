@@ -3,6 +3,7 @@
 ::
 
     deadtime-exercises generate [--solutions exercises/solutions] [--out exercises] [--force] [--check] [NAMES...]
+    deadtime-exercises student-copy OUT [--root .]     # the course for students, without solutions
     deadtime-exercises grade SUBMISSIONS [--solutions exercises/solutions] [--out scores.csv]
                              [--timeout 120] [--jobs 1] [--report scores.json] [--executed DIR]
                              [--kernel python3]
@@ -99,6 +100,19 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write nothing; exit with code 1 if a student version is missing, "
                           "out of date with its source, or modified (for CI)")
 
+    cp = sub.add_parser(
+        "student-copy",
+        help="write the course for students (lessons, package, exercises) into a new folder, without solutions",
+        description=(
+            "Write what students need into the new folder OUT: the lessons, the deadtime package, the book's "
+            "configuration and the exercises regenerated from the solutions; never the solutions, the hidden "
+            "checks, the tests or the benchmarks. Give students OUT (or an archive of it), not the repository."
+        ),
+    )
+    cp.add_argument("out", metavar="OUT", help="the folder to create (it must not exist or be empty)")
+    cp.add_argument("--root", default=".", help="the course repository (default: %(default)s)")
+    cp.add_argument("--solutions", default="exercises/solutions",
+                    help="the source notebooks, relative to --root (default: %(default)s)")
     grd = sub.add_parser(
         "grade",
         help="execute submitted notebooks with the source's checks and write a CSV of scores",
@@ -193,6 +207,16 @@ def main(argv: list[str] | None = None) -> int:
             print(f"no source notebooks in {args.solutions}", file=sys.stderr)
             return 1
         return 1 if any(r.problem for r in report) else 0
+
+    if args.command == "student-copy":
+        from .generate import student_copy
+
+        try:
+            student_copy(args.root, args.out, solutions=args.solutions)
+        except (FileExistsError, FileNotFoundError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        return 0
 
     if args.command == "grade":
         from .grade import grade_submissions

@@ -108,6 +108,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import sys
 from pathlib import Path
 from typing import Iterable
@@ -115,6 +116,7 @@ from typing import Iterable
 import nbformat
 
 __all__ = [
+    "student_copy",
     "SolutionMarkerError",
     "GenerateResult",
     "strip_solutions",
@@ -921,3 +923,93 @@ def generate_student_versions(
             stream = sys.stderr if (res.problem or res.status == "skipped") else sys.stdout
             print(res.line(), file=stream, flush=True)
     return report
+
+
+# What a student copy holds: the course without its solutions (paths from the repository root).
+STUDENT_COPY_FILES = ("README.md", "requirements.txt", "pyproject.toml", "_config.yml", "_toc.yml", "conftest.py")
+STUDENT_COPY_FOLDERS = ("src", "book", "docs")
+_NOT_COPIED = shutil.ignore_patterns("__pycache__", "*.egg-info", ".ipynb_checkpoints", "_build", "*.pyc")
+
+
+def student_copy(root: str | os.PathLike, out: str | os.PathLike, *,
+                 solutions: str | os.PathLike = "exercises/solutions", verbose: bool = True) -> Path:
+    """Write the course for students into the new folder ``out``: lessons, package and exercises, no solutions.
+
+    Students must not work in the instructor's repository, whose
+    ``exercises/solutions`` holds every answer and the hidden checks. The
+    copy has the lessons (``book/``), the package (``src/``, so that
+    ``pip install -r requirements.txt`` works), the book's configuration,
+    and ``exercises/`` regenerated from the solutions at this moment (so it
+    is never out of date). It has no ``exercises/solutions``, no tests and
+    no benchmarks, and the function checks that no solution marker and no
+    hidden check cell reached it.
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The course repository.
+    out : str or os.PathLike
+        The folder to create; it must not exist yet (or be empty).
+    solutions : str or os.PathLike, optional
+        The source notebooks, relative to ``root`` (default ``exercises/solutions``).
+    verbose : bool, optional
+        Print what was written.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+
+    Raises
+    ------
+    FileExistsError
+        If ``out`` exists and is not empty.
+    FileNotFoundError
+        If ``root`` has no solutions folder.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from deadtime.grading.generate import student_copy
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> copy = student_copy(Path(__file__).parents[3], Path(tmp.name) / "course", verbose=False)  # doctest: +SKIP
+    >>> sorted(p.name for p in (copy / "exercises").iterdir())[:1]  # doctest: +SKIP
+    ['01_dead_time.ipynb']
+    >>> repo = Path(tmp.name) / "repo"
+    >>> (repo / "exercises" / "solutions").mkdir(parents=True)
+    >>> student_copy(repo, repo, verbose=False)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+        ...
+    FileExistsError: ... exists and is not empty: the student copy needs a new folder
+    >>> tmp.cleanup()
+    """
+    root, out = Path(root), Path(out)
+    sol = root / solutions
+    if not sol.is_dir():
+        raise FileNotFoundError(f"no solutions folder {sol} (the course to copy is the instructor's repository)")
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise FileExistsError(f"{out} exists and is not empty: the student copy needs a new folder")
+    out.mkdir(parents=True, exist_ok=True)
+    for name in STUDENT_COPY_FILES:
+        if (root / name).is_file():
+            shutil.copy2(root / name, out / name)
+    for name in STUDENT_COPY_FOLDERS:
+        if (root / name).is_dir():
+            shutil.copytree(root / name, out / name, ignore=_NOT_COPIED)
+    generate_student_versions(sol, out / "exercises", verbose=False)
+    leaks = []
+    for path in out.rglob("*.ipynb"):
+        nb = read_notebook(path)
+        for cell in nb.cells:
+            if has_solution_markers(cell_source(cell)) or TAG_HIDDEN in cell_tags(cell):
+                leaks.append(str(path.relative_to(out)))
+                break
+    if leaks:
+        shutil.rmtree(out)
+        raise SolutionMarkerError(f"the student copy would contain solutions or hidden checks in {leaks}; "
+                                  "nothing was written")
+    if verbose:
+        n = len(list((out / "exercises").glob("*.ipynb")))
+        print(f"wrote the student copy to {out}: lessons, package and {n} exercise notebooks, no solutions")
+    return out
