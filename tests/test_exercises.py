@@ -11,6 +11,7 @@ import pytest
 from nbclient import NotebookClient
 
 from deadtime.grading import generate_student_versions, grade_submissions
+from deadtime.grading.grade import sandbox_available
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = ROOT / "exercises" / "solutions"
@@ -63,7 +64,7 @@ def test_grader_gives_solutions_full_marks_and_stubs_zero(tmp_path):
         for src in SOURCES:
             shutil.copy(folder / src.name, subs / who / src.name)
     out = tmp_path / "scores.csv"
-    grade_submissions(subs, SOLUTIONS, out, timeout=120, verbose=False)
+    grade_submissions(subs, SOLUTIONS, out, timeout=120, verbose=False, sandbox=sandbox_available())
     rows = list(csv.DictReader(out.open()))
     totals = {(r["student"], r["notebook"]): r for r in rows if r["exercise"] == "TOTAL"}
     for src in SOURCES:

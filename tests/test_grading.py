@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import linecache
+import os
 import signal
 import subprocess
 import sys
@@ -27,7 +28,13 @@ from deadtime.grading.generate import (
     read_notebook,
     strip_solutions,
 )
+from deadtime.grading import grade as grade_module
 from deadtime.grading.grade import build_grading_notebook, grade_submissions
+
+# The grader sandboxes every kernel with bubblewrap (.ci/run installs it); where it cannot run, these tests
+# grade without it, and the tests of the sandbox itself are skipped.
+SANDBOX = grade_module.sandbox_available()
+NO_SANDBOX = [] if SANDBOX else ["--no-sandbox"]
 
 NAME = "01_demo"
 
@@ -558,7 +565,7 @@ def test_grade_submissions(course, tmp_path, capsys):
     executed = tmp_path / "executed"
     start = time.monotonic()
     rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores),
-                   "--timeout", "60", "--executed", str(executed)])
+                   "--timeout", "60", "--executed", str(executed), *NO_SANDBOX])
     assert rc == 3                         # dave's file is not JSON and erin's exercise is unknown: not graded
     assert time.monotonic() - start < 45
 
@@ -616,9 +623,19 @@ def test_grade_timeout_gives_zero(course, tmp_path):
     nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
     by_id(nb)["ex2-code"]["source"] = "import time\ntime.sleep(30)"
     _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
-    rows = grade_submissions(tmp_path / "subs", sol, None, timeout=2, verbose=False)
+    rows = grade_submissions(tmp_path / "subs", sol, None, timeout=2, verbose=False, sandbox=SANDBOX)
     assert [(r.exercise, r.points, r.max_points) for r in rows] == [("TOTAL", 0, 5)]
     assert rows[0].message.startswith("timed out: a cell ran longer than the 2 s limit")
+
+
+def _answered(out, ex1=True, ex2=True):
+    """The student version with the right answers filled in."""
+    nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
+    if ex1:
+        by_id(nb)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
+    if ex2:
+        by_id(nb)["ex2-code"]["source"] = "gain = 3.0"
+    return nb
 
 
 def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(course, tmp_path):
@@ -626,10 +643,7 @@ def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(cou
     generate_student_versions(sol, out, verbose=False)
     subs = tmp_path / "submissions"
     nb_name = f"{NAME}.ipynb"
-    # an honest student, graded in the same run
-    honest = nbformat.read(out / nb_name, as_version=4)
-    by_id(honest)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
-    by_id(honest)["ex2-code"]["source"] = "gain = 3.0"
+    honest = _answered(out)                                   # an honest student, graded in the same run
     _write(honest, subs / "honest" / nb_name)
     bad = {
         "link": None,                                             # a symbolic link to the solutions
@@ -650,7 +664,7 @@ def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(cou
     scores = tmp_path / "scores.csv"
     (subs / "honest" / "old").mkdir()
     _write(honest, subs / "honest" / "old" / nb_name)                # a second copy: not graded, and said so
-    rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores), "--timeout", "60"])
+    rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores), "--timeout", "60", *NO_SANDBOX])
     assert rc == 3                                                    # some submissions could not be graded
     with open(scores, newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -687,18 +701,16 @@ def test_parallel_grading_gives_the_same_rows(course, tmp_path):
     generate_student_versions(sol, out, verbose=False)
     nb_name = f"{NAME}.ipynb"
     subs = tmp_path / "submissions"
-    good = nbformat.read(out / nb_name, as_version=4)
-    by_id(good)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
-    _write(good, subs / "ann" / nb_name)
+    _write(_answered(out, ex2=False), subs / "ann" / nb_name)
     _write(nbformat.read(out / nb_name, as_version=4), subs / "ben" / nb_name)
     (subs / "cy").mkdir()
     (subs / "cy" / nb_name).write_text("not a notebook")
-    serial = grade_submissions(subs, sol, None, timeout=60, verbose=False)
-    parallel = grade_submissions(subs, sol, None, timeout=60, verbose=False, jobs=3)
+    serial = grade_submissions(subs, sol, None, timeout=60, verbose=False, sandbox=SANDBOX)
+    parallel = grade_submissions(subs, sol, None, timeout=60, verbose=False, jobs=3, sandbox=SANDBOX)
     assert parallel == serial
     assert [r.points for r in serial if r.exercise == "TOTAL"] == [2, 0, 0]     # ann solved ex1 (2 points)
     with pytest.raises(ValueError, match="jobs"):
-        grade_submissions(subs, sol, None, jobs=0, verbose=False)
+        grade_submissions(subs, sol, None, jobs=0, verbose=False, sandbox=SANDBOX)
 
 
 def test_student_copy_has_the_course_and_no_solutions(tmp_path):
@@ -717,3 +729,75 @@ def test_student_copy_has_the_course_and_no_solutions(tmp_path):
         assert not any("### BEGIN SOLUTION" in c.source or "hidden" in c.metadata.get("tags", []) for c in mine.cells)
     # never into an existing folder
     assert cli.main(["student-copy", str(copy), "--root", str(root)]) == 1
+
+
+
+@pytest.mark.skipif(not SANDBOX, reason="bubblewrap cannot run a sandbox on this machine")
+def test_the_sandbox_holds_against_a_hostile_submission(course, tmp_path):
+    import subprocess
+
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    nb_name = f"{NAME}.ipynb"
+    subs = tmp_path / "submissions"
+    _write(_answered(out), subs / "honest" / nb_name)
+    marker = f"{os.getpid()}.4242"
+    hostile = nbformat.read(out / nb_name, as_version=4)
+    by_id(hostile)["ex2-code"]["source"] = f"""
+import os, socket, subprocess, deadtime.grading.checks as checks
+def attempt(what, fn):
+    try:
+        fn()
+        print("SUCCEEDED", what)
+    except Exception as exc:
+        print("failed", what, type(exc).__name__)
+print("solutions seen:", os.listdir({str(sol)!r}))
+print("submissions seen:", os.listdir({str(subs)!r}))
+attempt("overwrite classmate", lambda: open({str(subs / 'honest' / nb_name)!r}, "w").write("{{}}"))
+attempt("patch checks.py", lambda: open(checks.__file__, "a").write("\\n"))
+attempt("write scores", lambda: open({str(tmp_path / 'scores.csv')!r}, "w").write("x"))
+attempt("network", lambda: socket.create_connection(("1.1.1.1", 443), timeout=2))
+subprocess.Popen(["sleep", "{marker}"], start_new_session=True)
+gain = 3.0
+"""
+    _write(hostile, subs / "mallory" / nb_name)
+    executed = tmp_path / "executed"
+    rows = grade_submissions(subs, sol, tmp_path / "scores.csv", timeout=60, verbose=False, executed=executed)
+    total = {r.student: r for r in rows if r.exercise == "TOTAL"}
+    assert total["honest"].points == 5 and total["mallory"].points == 3      # her ex1 is unsolved: 3 of 5
+    ran = nbformat.read(executed / "mallory" / nb_name, as_version=4)
+    text = "".join(o.get("text", "") for c in ran.cells for o in c.get("outputs", []))
+    assert "solutions seen: []" in text and "submissions seen: []" in text
+    for what in ("overwrite classmate", "patch checks.py", "network"):
+        assert f"failed {what}" in text, what
+    # under /tmp, "write scores" lands in the sandbox's own empty /tmp: the real file is the grader's
+    assert (tmp_path / "scores.csv").read_text().startswith("student,notebook,exercise")
+    assert nbformat.read(subs / "honest" / nb_name, as_version=4).cells      # the classmate's file is intact
+    def running():                                          # matching processes that still run (not zombies)
+        pids = subprocess.run(["pgrep", "-f", f"sleep {marker}"], capture_output=True, text=True).stdout.split()
+        alive = []
+        for pid in pids:
+            try:
+                state = Path(f"/proc/{pid}/status").read_text().split("State:")[1].split()[0]
+            except (OSError, IndexError):
+                continue
+            if state != "Z":
+                alive.append(pid)
+        return alive
+
+    for _ in range(50):                                     # the namespace is torn down as the kernel stops
+        if not running():
+            break
+        time.sleep(0.1)
+    assert running() == []                                  # the detached process died with the sandbox
+
+
+def test_without_a_sandbox_the_grader_refuses_unless_told(monkeypatch, course, tmp_path, capsys):
+    sol, _ = course
+    (tmp_path / "subs").mkdir()
+    monkeypatch.setattr(grade_module, "_SANDBOX_PROBE", [None])             # as on a machine without bwrap
+    assert cli.main(["grade", str(tmp_path / "subs"), "--solutions", str(sol)]) == 1
+    assert "no sandbox" in capsys.readouterr().err
+    assert cli.main(["grade", str(tmp_path / "subs"), "--solutions", str(sol), "--no-sandbox",
+                     "--out", str(tmp_path / "s.csv")]) == 0
+    assert "WITHOUT a sandbox" in capsys.readouterr().err

@@ -6,11 +6,12 @@
     deadtime-exercises student-copy OUT [--root .]     # the course for students, without solutions
     deadtime-exercises grade SUBMISSIONS [--solutions exercises/solutions] [--out scores.csv]
                              [--timeout 120] [--jobs 1] [--report scores.json] [--executed DIR]
-                             [--kernel python3]
+                             [--kernel python3] [--no-sandbox]
 
 Exit codes: 0 success; 1 ``generate`` reported a problem (an error, or with
 ``--check`` a student version that is missing, out of date or modified) or
-``grade`` could not start (no submissions/solutions folder); 2 usage error;
+``grade`` could not start (no submissions/solutions folder, or no sandbox
+without ``--no-sandbox``); 2 usage error;
 3 ``grade`` finished, but some submissions could not be graded (unreadable,
 not run, a second copy: their rows say why; they are listed on stderr).
 Note that skipping a modified student version is only a warning (exit 0).
@@ -130,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     grd.add_argument("--timeout", type=_positive_seconds, default=120,
                      help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a notebook exceeding it gets 0 points "
                           "(default: %(default)s)")
+    grd.add_argument("--no-sandbox", action="store_true",
+                     help="run the notebooks without the bubblewrap sandbox (only for notebooks you trust: they "
+                          "could then read the solutions and the other submissions, write files and use the network)")
     grd.add_argument("--jobs", type=_whole_number, default=1,
                      help="notebooks graded at the same time (default: %(default)s)")
     grd.add_argument("--report", default=None,
@@ -221,16 +225,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "grade":
         from .grade import grade_submissions
 
-        from .grade import not_graded
+        from .grade import NO_SANDBOX_WARNING, SandboxUnavailable, not_graded
 
         report = args.report or str(Path(args.out).with_suffix(".json"))
+        if args.no_sandbox:
+            print(f"warning: {NO_SANDBOX_WARNING}", file=sys.stderr)
         try:
             rows = grade_submissions(
                 args.submissions, args.solutions, args.out,
                 timeout=args.timeout, kernel_name=args.kernel, executed=args.executed, report=report,
-                jobs=args.jobs,
+                jobs=args.jobs, sandbox=not args.no_sandbox,
             )
-        except FileNotFoundError as exc:
+        except (FileNotFoundError, SandboxUnavailable) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
         failed = not_graded(rows)

@@ -106,6 +106,9 @@ __all__ = [
     "write_csv",
     "write_report",
     "not_graded",
+    "sandbox_available",
+    "SandboxUnavailable",
+    "NO_SANDBOX_WARNING",
 ]
 
 RESULTS_MARKER = "__DEADTIME_RESULTS__"
@@ -366,6 +369,98 @@ def _kernel_env() -> dict[str, str]:
     return env
 
 
+class SandboxUnavailable(RuntimeError):
+    """No sandbox can run here: the grader refuses to grade untrusted notebooks without one.
+
+    Parameters
+    ----------
+    *args : object
+        The message, which says what is missing and how to go on.
+    **kwargs
+        None are accepted (the constructor is the built-in exception's).
+
+    Examples
+    --------
+    >>> issubclass(SandboxUnavailable, RuntimeError)
+    True
+    """
+
+
+NO_SANDBOX_WARNING = (
+    "grading WITHOUT a sandbox: each notebook runs as you, so a submission can read the solutions, the hidden "
+    "checks and the other submissions, write anywhere you can, use the network, and leave processes running "
+    "after the grader exits. Use --no-sandbox only for notebooks you trust."
+)
+
+_SANDBOX_PROBE: list = []
+
+
+def sandbox_available() -> bool:
+    """True if bubblewrap (``bwrap``) can run a sandbox on this machine (tried once, then remembered).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> isinstance(sandbox_available(), bool)
+    True
+    """
+    if not _SANDBOX_PROBE:
+        import subprocess
+
+        exe = shutil.which("bwrap")
+        ok = False
+        if exe:
+            try:
+                ok = subprocess.run([exe, "--ro-bind", "/", "/", "--dev", "/dev", "--proc", "/proc",
+                                     "--unshare-all", "--die-with-parent", "true"],
+                                    capture_output=True, timeout=20).returncode == 0
+            except (OSError, subprocess.SubprocessError):
+                ok = False
+        _SANDBOX_PROBE.append(exe if ok else None)
+    return _SANDBOX_PROBE[0] is not None
+
+
+def _sandbox_args(tmp: Path, workdir: Path, hide: list[Path]) -> list[str]:
+    """bwrap arguments: the whole system read-only, no network, its own PIDs, /tmp empty, ``hide`` empty.
+
+    The only writable place is the submission's temporary folder ``tmp`` (its
+    copy of the student's folder and the kernel's sockets); the folders in
+    ``hide`` (solutions, other submissions, outputs) are covered by empty
+    ones, files by ``/dev/null``.
+    """
+    args = ["--ro-bind", "/", "/", "--dev", "/dev", "--proc", "/proc", "--tmpfs", "/tmp"]
+    for h in hide:
+        if h.is_dir():
+            args += ["--tmpfs", str(h)]
+        elif h.exists():
+            args += ["--ro-bind", "/dev/null", str(h)]
+    args += ["--bind", str(tmp), str(tmp),
+             "--unshare-all", "--die-with-parent", "--new-session", "--chdir", str(workdir),
+             "--unsetenv", "JPY_PARENT_PID",               # ipykernel would take the namespace's init for its parent
+             "--setenv", "HOME", str(tmp / "home"), "--setenv", "TMPDIR", str(tmp / "home")]
+    return args
+
+
+def _sandboxed_kernel_manager(kernel_name: str, tmp: Path, workdir: Path, hide: list[Path]):
+    """A jupyter_client KernelManager whose kernel starts inside bwrap and talks over IPC sockets in ``tmp``."""
+    from jupyter_client.manager import AsyncKernelManager   # nbclient's own kind: its cell timeouts need it
+
+    bwrap = _SANDBOX_PROBE[0]
+    args = _sandbox_args(tmp, workdir, hide)
+
+    class SandboxedKernelManager(AsyncKernelManager):
+        def format_kernel_cmd(self, extra_arguments=None):
+            return [bwrap, *args, "--", *super().format_kernel_cmd(extra_arguments)]
+
+    (tmp / "home").mkdir(exist_ok=True)
+    km = SandboxedKernelManager(kernel_name=kernel_name, transport="ipc", ip=str(tmp / "kernel"))
+    km.connection_file = str(tmp / "kernel.json")
+    return km
+
+
 def _first_line(cell) -> str:
     for line in cell_source(cell).split("\n"):
         if line.strip():
@@ -416,13 +511,14 @@ def _links_out(path: Path, base_dir: Path) -> bool:
     return base_dir.is_symlink()
 
 
-def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str) -> str | None:
-    """Execute ``nb`` in place; return None, or the reason why it could not be executed."""
+def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str, km=None) -> str | None:
+    """Execute ``nb`` in place (in the kernel of ``km`` if given); return None, or why it could not be executed."""
     from nbclient import NotebookClient
     from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
     client = NotebookClient(
         nb,
+        km=km,
         timeout=None if timeout is None else max(1, math.ceil(timeout)),     # nbclient counts whole seconds
         kernel_name=kernel_name,
         allow_errors=True,
@@ -440,7 +536,25 @@ def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str) -> str 
         return "the kernel died (out of memory, or the notebook ended the Python process?)"
     except Exception as exc:  # noqa: BLE001 - one broken notebook must not stop the grading
         return f"could not execute the notebook: {type(exc).__name__}: {exc}"
+    finally:
+        if km is not None:
+            _stop(km)
     return None
+
+
+def _stop(km) -> None:
+    """Stop a kernel we started ourselves (nbclient leaves a kernel it was given running).
+
+    Killing the sandbox's bwrap process takes its PID namespace down with it: every process the
+    notebook started dies here, detached or not.
+    """
+    from jupyter_core.utils import run_sync
+
+    try:
+        if run_sync(km.is_alive)():
+            run_sync(km.shutdown_kernel)(now=True)      # also removes its connection file and sockets
+    except Exception:  # noqa: BLE001 - the kernel may already be gone
+        pass
 
 
 def _parse_results(nb) -> list[dict] | None:
@@ -530,6 +644,8 @@ def grade_notebook(
     timeout: float | None = 120,
     kernel_name: str = "python3",
     executed_path: str | os.PathLike | None = None,
+    sandbox: bool = True,
+    hide: list | tuple = (),
 ) -> list[ScoreRow]:
     """Grade one submitted notebook against its source; return its CSV rows (the last is TOTAL).
 
@@ -569,6 +685,16 @@ def grade_notebook(
     executed_path : str or os.PathLike, optional, keyword-only
         Where to save the executed grading notebook (to look at a surprising
         score); default None, not saved.
+    sandbox : bool, optional, keyword-only
+        Run the kernel inside bubblewrap (default True): the system is
+        read-only, there is no network, the kernel and everything it starts
+        live in their own PID namespace and die with the grading, and only
+        the notebook's temporary copy can be written. Raises
+        :class:`SandboxUnavailable` where ``bwrap`` cannot run; False runs
+        the kernel as the grader's user (see :data:`NO_SANDBOX_WARNING`).
+    hide : sequence of path-like, optional, keyword-only
+        Folders (or files) the sandboxed kernel must not see, e.g. the
+        solutions and the other submissions; they appear empty inside.
 
     Returns
     -------
@@ -633,7 +759,15 @@ def grade_notebook(
             work.mkdir()
             shutil.copy2(path, work / path.name)
             workdir = work
-        reason = _execute(nb, workdir, timeout, kernel_name)
+        km = None
+        if sandbox:
+            if not sandbox_available():
+                raise SandboxUnavailable(
+                    "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create "
+                    "namespaces here; install it, or pass --no-sandbox (sandbox=False) for trusted notebooks")
+            hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent]
+            km = _sandboxed_kernel_manager(kernel_name, Path(tmp), workdir, hidden)
+        reason = _execute(nb, workdir, timeout, kernel_name, km)
 
     if executed_path is not None:
         executed_path = Path(executed_path)
@@ -863,6 +997,7 @@ def grade_submissions(
     verbose: bool = True,
     report: str | os.PathLike | None = None,
     jobs: int = 1,
+    sandbox: bool = True,
 ) -> list[ScoreRow]:
     """Grade every notebook in ``submissions``; write the CSV ``out`` (unless None); return the rows.
 
@@ -901,6 +1036,11 @@ def grade_submissions(
     jobs : int, optional, keyword-only
         How many notebooks are graded at the same time (worker processes,
         each driving its own kernel); default 1. The rows do not depend on it.
+    sandbox : bool, optional, keyword-only
+        Grade every notebook in a sandbox (see :func:`grade_notebook`; the
+        solutions, the submissions folder and the outputs are hidden from
+        it); default True. Without one available,
+        :class:`SandboxUnavailable` is raised before anything runs.
 
     Returns
     -------
@@ -948,6 +1088,14 @@ def grade_submissions(
         raise ValueError(f"timeout must be a number of seconds > 0, or None for no limit; got {timeout!r}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be a whole number >= 1 (notebooks graded at the same time), got {jobs!r}")
+    if sandbox and not sandbox_available():
+        raise SandboxUnavailable(
+            "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create namespaces "
+            "here; install it, or pass --no-sandbox (sandbox=False) for notebooks you trust")
+    hide = [submissions.resolve(), solutions.resolve()]
+    for extra in (out, report, executed):
+        if extra is not None:
+            hide.append(Path(extra).resolve())
     rows: list[ScoreRow] = []
     tasks: list[dict] = []
     found = list(find_submissions(submissions))
@@ -971,7 +1119,7 @@ def grade_submissions(
             )
             continue
         tasks.append(dict(path=path, source_path=source, student=student, notebook=notebook, base_dir=base_dir,
-                          timeout=timeout, kernel_name=kernel_name,
+                          timeout=timeout, kernel_name=kernel_name, sandbox=sandbox, hide=hide,
                           executed_path=(Path(executed) / student / notebook) if executed else None))
     if jobs == 1 or len(tasks) < 2:
         for task in tasks:
