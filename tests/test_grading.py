@@ -617,15 +617,30 @@ def test_grade_submissions(course, tmp_path, capsys):
     assert outputs[0]["text"] == "[ex1-double] passed: 2/2 points\n"
 
 
-def test_grade_timeout_gives_zero(course, tmp_path):
+def test_a_cell_past_the_time_limit_loses_only_its_own_points(course, tmp_path):
     sol, out = course
     generate_student_versions(sol, out, verbose=False)
-    nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
-    by_id(nb)["ex2-code"]["source"] = "import time\ntime.sleep(30)"
+    nb = _answered(out, ex2=False)                              # ex1 is right ...
+    by_id(nb)["ex2-code"]["source"] = "import time\ntime.sleep(30)\ngain = 3.0"     # ... ex2 hangs
     _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
+    start = time.monotonic()
     rows = grade_submissions(tmp_path / "subs", sol, None, timeout=2, verbose=False, sandbox=SANDBOX)
+    assert time.monotonic() - start < 25                        # the hanging cell is cut at 2 s, then skipped
+    assert [(r.exercise, r.points, r.max_points) for r in rows] == [("ex1-double", 2, 2), ("ex2-gain", 0, 3),
+                                                                   ("TOTAL", 2, 5)]
+    assert "gain" in rows[1].message                            # the check that needed the cell says what it missed
+    assert "skipped after running past the 2 s limit: the cell(s) starting with 'import time'" in rows[-1].message
+
+
+def test_a_notebook_that_keeps_timing_out_gets_zero(course, tmp_path):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    nb = _answered(out)
+    nb.cells[:0] = [nbformat.v4.new_code_cell(f"import time\ntime.sleep(30)  # {i}") for i in range(4)]
+    _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
+    rows = grade_submissions(tmp_path / "subs", sol, None, timeout=1, verbose=False, sandbox=SANDBOX)
     assert [(r.exercise, r.points, r.max_points) for r in rows] == [("TOTAL", 0, 5)]
-    assert rows[0].message.startswith("timed out: a cell ran longer than the 2 s limit")
+    assert rows[0].message.startswith("timed out: a cell ran longer than the 1 s limit")
 
 
 def _answered(out, ex1=True, ex2=True):

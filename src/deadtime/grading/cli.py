@@ -129,8 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="folder of the source notebooks, with solutions and hidden checks (default: %(default)s)")
     grd.add_argument("--out", default="scores.csv", help="CSV file to write (default: %(default)s)")
     grd.add_argument("--timeout", type=_positive_seconds, default=120,
-                     help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a notebook exceeding it gets 0 points "
-                          "(default: %(default)s)")
+                     help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a cell past it is "
+                          "skipped and the checks that need it lose their points (default: %(default)s)")
     grd.add_argument("--no-sandbox", action="store_true",
                      help="run the notebooks without the bubblewrap sandbox (only for notebooks you trust: they "
                           "could then read the solutions and the other submissions, write files and use the network)")

@@ -115,6 +115,7 @@ RESULTS_MARKER = "__DEADTIME_RESULTS__"
 CSV_COLUMNS = ("student", "notebook", "exercise", "points", "max_points", "passed", "message")
 _MAX_MESSAGE = 500
 _MAX_NOTEBOOK_BYTES = 64 * 2**20
+_MAX_SKIPPED = 3          # cells skipped after a time-out before the whole notebook gets 0
 
 _SETUP_SOURCE = "from deadtime import grading"
 _RESULTS_SOURCE = (
@@ -511,8 +512,12 @@ def _links_out(path: Path, base_dir: Path) -> bool:
     return base_dir.is_symlink()
 
 
-def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str, km=None) -> str | None:
-    """Execute ``nb`` in place (in the kernel of ``km`` if given); return None, or why it could not be executed."""
+def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str, km=None) -> tuple[str | None, int | None]:
+    """Execute ``nb`` in place (in the kernel of ``km`` if given).
+
+    Returns ``(reason, cell)``: ``reason`` is None, or why the notebook could not be executed; ``cell`` is
+    the index of the cell that ran past the time limit, if that was the reason.
+    """
     from nbclient import NotebookClient
     from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
@@ -529,17 +534,18 @@ def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str, km=None
     try:
         client.execute(env=_kernel_env())
     except CellTimeoutError:
-        started = [c for c in nb.cells if c.get("cell_type") == "code" and c.get("execution_count")]
-        which = f" (the cell starting with {_first_line(started[-1])!r})" if started else ""
-        return f"timed out: a cell ran longer than the {format_number(timeout)} s limit{which}"
+        started = [i for i, c in enumerate(nb.cells) if c.get("cell_type") == "code" and c.get("execution_count")]
+        which = f" (the cell starting with {_first_line(nb.cells[started[-1]])!r})" if started else ""
+        return (f"timed out: a cell ran longer than the {format_number(timeout)} s limit{which}",
+                started[-1] if started else None)
     except DeadKernelError:
-        return "the kernel died (out of memory, or the notebook ended the Python process?)"
+        return "the kernel died (out of memory, or the notebook ended the Python process?)", None
     except Exception as exc:  # noqa: BLE001 - one broken notebook must not stop the grading
-        return f"could not execute the notebook: {type(exc).__name__}: {exc}"
+        return f"could not execute the notebook: {type(exc).__name__}: {exc}", None
     finally:
         if km is not None:
             _stop(km)
-    return None
+    return None, None
 
 
 def _stop(km) -> None:
@@ -679,7 +685,9 @@ def grade_notebook(
     timeout : float or None, optional, keyword-only
         Time limit per cell, in seconds, ``> 0`` (rounded up to a whole
         second, the resolution of the kernel client); None: no limit.
-        Default 120.
+        Default 120. A cell past the limit is stopped from outside the
+        kernel and skipped, and the notebook runs again from a fresh copy
+        without it (up to three cells; then the notebook gets 0).
     kernel_name : str, optional, keyword-only
         Jupyter kernel to run; default ``"python3"``.
     executed_path : str or os.PathLike, optional, keyword-only
@@ -746,28 +754,41 @@ def grade_notebook(
     except Exception as exc:  # noqa: BLE001
         return fatal(f"cannot grade: {exc}", static_max)
 
-    with tempfile.TemporaryDirectory(prefix="deadtime-grade-") as tmp:
-        work = Path(tmp) / "work"
-        if base_dir is not None:
-            base_dir = Path(base_dir)
-            try:
-                shutil.copytree(base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-            except (OSError, shutil.Error) as exc:
-                return fatal(f"could not copy the student's folder: {exc}", plan.max_points)
-            workdir = work / path.parent.relative_to(base_dir)
-        else:
-            work.mkdir()
-            shutil.copy2(path, work / path.name)
-            workdir = work
-        km = None
-        if sandbox:
-            if not sandbox_available():
-                raise SandboxUnavailable(
-                    "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create "
-                    "namespaces here; install it, or pass --no-sandbox (sandbox=False) for trusted notebooks")
-            hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent]
-            km = _sandboxed_kernel_manager(kernel_name, Path(tmp), workdir, hidden)
-        reason = _execute(nb, workdir, timeout, kernel_name, km)
+    if sandbox and not sandbox_available():
+        raise SandboxUnavailable(
+            "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create "
+            "namespaces here; install it, or pass --no-sandbox (sandbox=False) for trusted notebooks")
+    # A cell that runs past the limit is skipped and the notebook run again from a fresh copy: the checks
+    # that needed it lose their points, the others keep theirs (up to _MAX_SKIPPED cells, then 0 for all).
+    original, skipped = nb, []
+    while True:
+        nb = copy.deepcopy(original)
+        for i in skipped:
+            nb.cells[i]["source"] = (f"raise TimeoutError('this cell ran longer than the {format_number(timeout)} s "
+                                     f"limit; the grader skipped it')")
+        with tempfile.TemporaryDirectory(prefix="deadtime-grade-") as tmp:
+            work = Path(tmp) / "work"
+            if base_dir is not None:
+                base_dir = Path(base_dir)
+                try:
+                    shutil.copytree(base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+                except (OSError, shutil.Error) as exc:
+                    return fatal(f"could not copy the student's folder: {exc}", plan.max_points)
+                workdir = work / path.parent.relative_to(base_dir)
+            else:
+                work.mkdir()
+                shutil.copy2(path, work / path.name)
+                workdir = work
+            km = None
+            if sandbox:
+                hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent]
+                km = _sandboxed_kernel_manager(kernel_name, Path(tmp), workdir, hidden)
+            reason, cell = _execute(nb, workdir, timeout, kernel_name, km)
+        if (reason and cell is not None and len(skipped) < _MAX_SKIPPED and cell not in skipped
+                and cell < len(nb.cells) - 1):                # (never the grader's own results cell)
+            skipped.append(cell)
+            continue
+        break
 
     if executed_path is not None:
         executed_path = Path(executed_path)
@@ -779,7 +800,14 @@ def grade_notebook(
     if results is None:
         err = _cell_error(nb, nb.cells[-1].get("id"))
         return fatal("no results: the grading cell " + (f"raised {err}" if err else "printed nothing"), plan.max_points)
-    return _rows_from_results(student, notebook, results, plan, nb)
+    rows = _rows_from_results(student, notebook, results, plan, nb)
+    if skipped:
+        cells = ", ".join(repr(_first_line(original.cells[i])) for i in skipped)
+        total = rows[-1]
+        rows[-1] = dataclasses.replace(total, message=_short(
+            f"{total.message}; skipped after running past the {format_number(timeout)} s limit: the cell(s) "
+            f"starting with {cells}"))
+    return rows
 
 
 # --------------------------------------------------------------------------
