@@ -25,6 +25,7 @@ and whose :meth:`FSPDesign.controller` builds the discrete FSP of Fig. 3 for
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -225,34 +226,28 @@ def _beta_pade(m, T0):
     return (T0 * (2 * T + T0) * (2 + L / T) + 2 * L * T) / (2 * T - L)
 
 
-class tuning_arithmetic:
+@contextlib.contextmanager
+def tuning_arithmetic(model, T0):
     """Context for the arithmetic of a tuning rule: an overflow becomes a ValueError that says why.
 
     A huge ``T0`` overflows the squares of the rules, and the exact ``beta`` of an
     unstable model grows like ``e^{L/T}``: past ``L/T`` of about 700 it is not
     a floating-point number any more (and long before that no FSP is practical).
+    numpy's overflows are made to raise with :func:`numpy.errstate`.
     """
-
-    def __init__(self, model, T0):
-        self.model, self.T0 = model, T0
-
-    def __enter__(self):
-        self._err = np.seterr(over="raise", invalid="raise")
-        return self
-
-    def __exit__(self, kind, exc, tb):
-        np.seterr(**self._err)
-        if kind is not None and issubclass(kind, (OverflowError, FloatingPointError)):
-            m = self.model
-            ratio = "" if m.kind == "integrating" else f", L/T = {m.L / m.T:.4g}"
-            raise ValueError(
-                f"the T0 rule overflows for this {m.kind} model (T0 = {self.T0:g} s, L = {m.L:g} s{ratio}): "
-                + ("an unstable pole this far inside the dead time needs a robustness filter with "
-                   "beta ~ T e^{L/T}, beyond floating point; no FSP can be implemented for it"
-                   if m.kind == "unstable" and m.L / m.T > 700 else
-                   "choose T0 within a few orders of magnitude of the dead time")
-            ) from exc
-        return False
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            yield
+    except (OverflowError, FloatingPointError) as exc:
+        m = model
+        ratio = "" if m.kind == "integrating" else f", L/T = {m.L / m.T:.4g}"
+        raise ValueError(
+            f"the T0 rule overflows for this {m.kind} model (T0 = {T0:g} s, L = {m.L:g} s{ratio}): "
+            + ("an unstable pole this far inside the dead time needs a robustness filter with "
+               "beta ~ T e^{L/T}, beyond floating point; no FSP can be implemented for it"
+               if m.kind == "unstable" and m.L / m.T > 700 else
+               "choose T0 within a few orders of magnitude of the dead time")
+        ) from exc
 
 
 def _rhp_zero_count(Q, a, b, scale):

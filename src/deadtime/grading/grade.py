@@ -988,11 +988,7 @@ def write_report(rows: list[ScoreRow], out: str | os.PathLike) -> None:
             entry.update(points=r.points, max_points=r.max_points, message=r.message,
                          graded=(r.student, r.notebook) not in skipped)
         else:
-            entry["checks"].append(dataclasses.asdict(r) | {"student": None, "notebook": None})
-    for nbs in data.values():
-        for entry in nbs.values():
-            for c in entry["checks"]:
-                del c["student"], c["notebook"]
+            entry["checks"].append({k: v for k, v in dataclasses.asdict(r).items() if k not in ("student", "notebook")})
     if out.parent != Path("."):
         out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
