@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -29,7 +30,7 @@ from deadtime.grading.generate import (
     strip_solutions,
 )
 from deadtime.grading import grade as grade_module
-from deadtime.grading.grade import build_grading_notebook, grade_submissions
+from deadtime.grading.grade import grade_submissions, load_plan, student_cells
 
 # The grader sandboxes every kernel with bubblewrap (.ci/run installs it); where it cannot run, these tests
 # grade without it, and the tests of the sandbox itself are skipped.
@@ -50,8 +51,19 @@ EX2_SOLUTION = """\
 gain = 3.0
 ### END SOLUTION"""
 
-CHECK_EX1 = 'grading.check("ex1-double", points=2, test=lambda: grading.expect_close(double(1.5), 3.0, name="double(1.5)"))'
-CHECK_EX2 = 'grading.check("ex2-gain", points=3, test=lambda: grading.expect_close(gain, 3.0, name="gain"))'
+CHECK_EX1 = """\
+@grading.check("ex1-double", points=2, timeout=5, hint="double means twice x")
+def _(student):
+    grading.expect_close(student.call("double", 1.5), 3.0, name="double(1.5)")"""
+CHECK_EX1_GENERAL = """\
+@grading.check("ex1-double-general", points=1, timeout=5)
+def _(student, rng, solution):
+    for x in rng.uniform(-5, 5, 3):
+        grading.expect_close(student.call("double", x), solution.call("double", x), name=f"double({x:.4g})")"""
+CHECK_EX2 = """\
+@grading.check("ex2-gain", points=3, timeout=5)
+def _(student, solution):
+    grading.expect_close(student.value("gain"), solution.value("gain"), name="gain")"""
 
 
 def _cell(kind, source, cell_id, tags=None):
@@ -63,7 +75,7 @@ def _cell(kind, source, cell_id, tags=None):
 
 
 def make_source():
-    """A tiny solution notebook: 2 solution regions, a visible and a hidden check, a solution-only cell."""
+    """A tiny solution notebook: 2 solution regions, a visible and two hidden checks, a solution-only cell."""
     nb = nbformat.v4.new_notebook()
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     ex1 = _cell("code", EX1_SOLUTION, "ex1-code")
@@ -76,6 +88,7 @@ def make_source():
         _cell("code", EX2_SOLUTION, "ex2-code"),
         _cell("code", CHECK_EX1, "check-ex1", tags=["nbval-check-output"]),
         _cell("markdown", "Explanation: SECRET_EXPLANATION", "explain", tags=["solution-only"]),
+        _cell("code", CHECK_EX1_GENERAL, "hidden-ex1", tags=["hidden"]),
         _cell("code", CHECK_EX2, "hidden-ex2", tags=["hidden"]),
         _cell("code", "grading.summary()", "summary"),
     ]
@@ -173,11 +186,12 @@ def test_student_version_content():
     cells = by_id(student)
     assert list(cells) == ["intro", "setup", "ex1-code", "ex2-code", "check-ex1", "summary"]  # ids kept
     text = json.dumps(student)
-    for secret in ("2 * x", "gain = 3.0", "SOLUTION", "SECRET_EXPLANATION", "ex2-gain", "some output"):
+    for secret in ("2 * x", "gain = 3.0", "SOLUTION", "SECRET_EXPLANATION", "ex2-gain", "some output",
+                   "3.0, name", "solution.call"):
         assert secret not in text
     assert cells["ex1-code"]["source"] == "def double(x):\n    # YOUR CODE HERE\n    return None"
     assert cells["ex2-code"]["source"] == "# YOUR CODE HERE\npass"
-    assert cells["check-ex1"]["source"] == CHECK_EX1
+    assert cells["check-ex1"]["source"] == 'grading.run("ex1-double")'     # by name, no reference values
     assert "tags" not in cells["check-ex1"]["metadata"]  # nbval-check-output removed
     for cell in student.cells:
         if cell["cell_type"] == "code":
@@ -217,7 +231,7 @@ def test_is_check_cell():
     flags = {c["id"]: is_check_cell(c) for c in nb.cells}
     assert flags == {
         "intro": False, "setup": False, "ex1-code": False, "ex2-code": False,
-        "check-ex1": True, "explain": False, "hidden-ex2": True, "summary": False,
+        "check-ex1": True, "explain": False, "hidden-ex1": True, "hidden-ex2": True, "summary": False,
     }
 
 
@@ -319,13 +333,33 @@ def test_module_help_runs():
     assert proc.returncode == 0 and "--timeout" in proc.stdout
 
 
+def test_generate_writes_the_visible_checks_next_to_the_student_version(course, capsys):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    checks_file = out / "checks" / f"{NAME}.py"
+    text = checks_file.read_text()
+    assert CHECK_EX1 in text and "ex2-gain" not in text and "ex1-double-general" not in text   # no hidden check
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 0
+    checks_file.write_text(text + "\n# edited\n")
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out), "--check"]) == 1
+    assert f"checks/{NAME}.py differs" in capsys.readouterr().err
+    assert cli.main(["generate", "--solutions", str(sol), "--out", str(out)]) == 0
+    assert checks_file.read_text() == text
+
+
 # --------------------------------------------------------------------------
-# checks
+# checks inside a notebook
 # --------------------------------------------------------------------------
+
+
+def run_check(name, points, test, **kwargs):
+    """Define (and so run, outside the grader) a check with ``test``; return its result."""
+    grading.check(name, points, **kwargs)(test)
+    return {r.exercise: r for r in grading.results()}[name]
 
 
 def test_check_passes(capsys):
-    res = grading.check("ex1-phase", points=2, test=lambda: grading.expect_close(57.3, 57.2958, rtol=1e-3))
+    res = run_check("ex1-phase", 2, lambda: grading.expect_close(57.3, 57.2958, rtol=1e-3))
     assert capsys.readouterr().out == "[ex1-phase] passed: 2/2 points\n"
     assert (res.exercise, res.points, res.max_points, res.passed, res.message) == ("ex1-phase", 2, 2, True, "")
 
@@ -345,27 +379,92 @@ def test_check_failures(capsys):
         raise NotImplementedError("write me")
 
     cases = [
-        (wrong, "my_function(1.0) returned 1, expected 2"),
-        (bare, "assertion failed: assert 1 + 1 == 3"),
+        (wrong, "my_function(1.0) returned 1, expected 2 Hint: H"),
+        (bare, "assertion failed: assert 1 + 1 == 3 Hint: H"),
         (lambda: undefined_name, "raised NameError: name 'undefined_name' is not defined"),  # noqa: F821
         (lambda: 1 / 0, "raised ZeroDivisionError: division by zero"),
         (not_implemented, "raised NotImplementedError: write me"),
         (lambda: sys.exit(3), "raised SystemExit: 3"),
+        # the check's hint goes with failures about the value, not with those about the form of the answer
         (lambda: grading.expect_close(None, 57.3, name="phase_lag"),
          "`phase_lag` is still None: replace None with your answer"),
         (lambda: grading.expect_close("57", 57.3, name="phase_lag"), "`phase_lag` should be a number, got str"),
+        (lambda: grading.expect_type(2.0, int, name="d", hint="d counts samples"),
+         "`d` should be an integer, got float Hint: d counts samples"),
         (lambda: grading.expect_close(12.3, 57.2958, rtol=1e-3, name="phase_lag"),
-         "`phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %)"),
+         "`phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %) Hint: H"),
+        (lambda: grading.expect_array([1, 2], [1, 2, 3], name="y"), "`y` should have shape (3,), got shape (2,)"),
     ]
     for test, message in cases:
-        res = grading.check("ex", points=3, test=test)
+        res = run_check("ex", 3, test, hint="H")
         assert (res.points, res.max_points, res.passed, res.message) == (0, 3, False, message)
         assert capsys.readouterr().out == f"[ex] 0/3 points: {message}\n"
-    res = grading.check("ex", 1.5, lambda: 1 / 0, hint="divide by the time constant")
-    assert capsys.readouterr().out == (
-        "[ex] 0/1.5 points: raised ZeroDivisionError: division by zero Hint: divide by the time constant\n"
+        assert "Traceback" not in res.message
+
+
+def test_the_student_is_seen_through_observations(capsys):
+    ns = student_code(
+        "import numpy as np\n"
+        "def f(x):\n    return (np.float32(x), np.arange(3), [x, 'a'], {'k': 1j})\n"
+        "def g(x):\n    raise ValueError(f'negative x: {x}')\n"
+        "class Box:\n    pass\n"
+        "box = Box()\n"
     )
-    assert "Traceback" not in res.message
+    s = grading.LocalStudent(ns)
+    value = s.call("f", 0.5)
+    assert value[0] == 0.5 and type(value[0]) is float and value[1].dtype == np.int64
+    assert value[2] == [0.5, "a"] and value[3] == {"k": 1j}
+    with pytest.raises(grading.StudentError) as info:
+        s.call("g", -1)
+    assert info.value.message() == "g(-1) raised ValueError: negative x: -1"
+    with pytest.raises(grading.StudentError, match="`h` is not defined"):
+        s.call("h")
+    opaque = s.value("box")
+    with pytest.raises(AssertionError, match="`box` should be a number, got Box"):
+        grading.expect_type(opaque, float, name="box")
+    assert s.eval("f(2.0)[1].sum()") == 3
+
+
+def test_observations_are_only_data():
+    from deadtime.grading.observe import MAX_ELEMENTS, decode, encode
+
+    for bad in ({"t": "eval", "v": "1"}, {"t": "float", "v": "1e3"}, {"t": "array", "kind": "f", "shape": [3], "v": [1]},
+                {"t": "int", "v": True}, [1, 2], {"t": "tuple", "v": [{"t": "pickle", "v": "x"}]}):
+        with pytest.raises(ValueError, match="not an observation"):
+            decode(bad)
+    with pytest.raises(ValueError, match="too many"):
+        encode(np.zeros(MAX_ELEMENTS + 1))
+    nested = np.array([[1 + 2j, np.inf]])
+    back = decode(json.loads(json.dumps(encode(nested))))
+    assert back.dtype == complex and back.shape == (1, 2) and back[0, 1] == np.inf
+
+
+def test_library_out_of_reach_blocks_every_way_to_it():
+    import deadtime as dt
+    from deadtime.grading.guard import out_of_reach
+
+    ns = student_code(
+        "import deadtime as dt\n"
+        "from deadtime.discretize import c2d as alias\n"
+        "def direct(K, tau, Ts):\n    return dt.c2d(dt.fopdt(K, tau, 0.0), Ts).a[1]\n"
+        "def via_alias(K, tau, Ts, f=alias):\n    return f(dt.fopdt(K, tau, 0.0), Ts).a[1]\n"
+        "def via_gpc(K, tau, Ts):\n    return dt.GPC(dt.fopdt(K, tau, 0.0), 5, Ts=Ts).model.a[1]\n"
+        "def honest(K, tau, Ts):\n    import math\n    return -math.exp(-Ts / tau)\n"
+    )
+    s = grading.LocalStudent(ns, library=["deadtime.c2d"])
+    for name in ("direct", "via_alias", "via_gpc"):   # the library's own internal call too
+        with pytest.raises(grading.StudentError) as info:
+            s.call(name, 1.0, 2.0, 0.1)
+        assert "deadtime.c2d is out of reach" in info.value.message(), name
+    assert s.call("honest", 1.0, 2.0, 0.1) == pytest.approx(-np.exp(-0.05))
+    assert dt.c2d(dt.fopdt(1.0, 2.0, 0.0), 0.1).a[1] == pytest.approx(-np.exp(-0.05))   # restored
+    with out_of_reach(["deadtime.GPC"]):
+        with pytest.raises(Exception, match="deadtime.GPC is out of reach"):
+            dt.GPC(dt.c2d(dt.fopdt(1, 1, 0), 0.1), 5)
+    assert dt.GPC(dt.c2d(dt.fopdt(1, 1, 0), 0.1), 5).N == 5
+    with pytest.raises(ValueError, match="names nothing"):
+        with out_of_reach(["deadtime.no_such_function"]):
+            pass
 
 
 def test_check_timeout_returns_quickly(capsys):
@@ -375,10 +474,10 @@ def test_check_timeout_returns_quickly(capsys):
 
     previous = signal.getsignal(signal.SIGALRM)
     start = time.monotonic()
-    res = grading.check("ex-loop", points=1, test=forever, timeout=0.5)
+    res = run_check("ex-loop", 1, forever, timeout=0.5)
     elapsed = time.monotonic() - start
     assert 0.4 < elapsed < 2.0
-    assert res.message == "timed out after 0.5 s (an infinite loop, or a simulation that is too long?)"
+    assert res.message == "timed out after 0.5 s: an infinite loop, or a computation that is too long?"
     assert capsys.readouterr().out == f"[ex-loop] 0/1 points: {res.message}\n"
     assert signal.getsignal(signal.SIGALRM) is previous
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
@@ -395,7 +494,7 @@ def test_check_timeout_even_if_student_swallows_the_interruption():
             pass
 
     start = time.monotonic()
-    res = grading.check("ex", 1, swallow_once, timeout=0.3)
+    res = run_check("ex", 1, swallow_once, timeout=0.3)
     assert time.monotonic() - start < 2.0  # the timer re-fires every 0.1 s
     assert not res.passed and res.message.startswith("timed out after 0.3 s")
 
@@ -409,7 +508,7 @@ def test_check_timeout_off_main_thread():
             time.sleep(0.01)
 
     def worker():
-        box["res"] = grading.check("ex-thread", 1, slow, timeout=0.3)
+        box["res"] = run_check("ex-thread", 1, slow, timeout=0.3)
 
     start = time.monotonic()
     t = threading.Thread(target=worker)
@@ -418,14 +517,9 @@ def test_check_timeout_off_main_thread():
     stop.set()
     assert time.monotonic() - start < 3
     assert box["res"].message.startswith("timed out after 0.3 s")
-    ok = []
-    t = threading.Thread(target=lambda: ok.append(grading.check("ex-thread-ok", 1, lambda: None, timeout=1)))
-    t.start()
-    t.join(5)
-    assert ok[0].passed
 
 
-def test_check_never_raises(capsys):
+def test_check_definitions_are_validated():
     class Weird(Exception):
         def __str__(self):
             return "weird"
@@ -433,12 +527,23 @@ def test_check_never_raises(capsys):
     def raise_weird():
         raise Weird()
 
-    for test in (None, 42, raise_weird, lambda: grading.expect_array(None, [1, 2])):
-        res = grading.check("ex", 1, test)
-        assert not res.passed
-    assert grading.check("ex", "lots", lambda: None).passed is False
+    assert not run_check("ex", 1, raise_weird).passed
+    for bad in (dict(points="lots"), dict(points=-1), dict(points=1, timeout=0), dict(points=1, timeout="soon")):
+        with pytest.raises(ValueError):
+            grading.check("ex", **bad)
+    with pytest.raises(ValueError, match="non-empty"):
+        grading.check(" ", 1)
+    with pytest.raises(TypeError, match="student, rng and solution"):
+        grading.check("ex", 1)(lambda answer: None)
     with pytest.raises(KeyboardInterrupt):
-        grading.check("ex", 1, lambda: (_ for _ in ()).throw(KeyboardInterrupt()))
+        run_check("ex", 1, lambda: (_ for _ in ()).throw(KeyboardInterrupt()))
+
+
+def test_rng_is_seeded_from_the_check_name():
+    draws = []
+    for _ in range(2):
+        grading.check("ex-rng", 1)(lambda rng: draws.append(rng.uniform()))
+    assert draws[0] == draws[1]
 
 
 def test_expect_helpers():
@@ -483,16 +588,16 @@ def test_expect_helpers():
 
 
 def test_registry_replace_and_summary(capsys):
-    grading.check("ex1", 2, lambda: 1 / 0)
-    grading.check("ex2", 3, lambda: None)
-    grading.check("ex3", 1, lambda: grading.expect_close(None, 1.0, name="k"), hint="use the formula")
-    grading.check("ex1", 2, lambda: None)  # re-run after a fix: replaces, keeps the position
+    run_check("ex1", 2, lambda: 1 / 0)
+    run_check("ex2", 3, lambda: None)
+    run_check("ex3", 1, lambda: grading.expect_close(2.0, 1.0, name="k"), hint="use the formula")
+    run_check("ex1", 2, lambda: None)  # re-run after a fix: replaces, keeps the position
     capsys.readouterr()
     assert [(r.exercise, r.passed) for r in grading.results()] == [("ex1", True), ("ex2", True), ("ex3", False)]
     assert grading.summary() is None
     assert capsys.readouterr().out == (
         "Total: 5/6 points\n"
-        "  [ex3] 0/1 points: `k` is still None: replace None with your answer Hint: use the formula\n"
+        "  [ex3] 0/1 points: `k` = 2 but the expected value is about 1 (relative error 100 %) Hint: use the formula\n"
     )
     assert json.loads(json.dumps([r.to_dict() for r in grading.results()]))[0] == {
         "exercise": "ex1", "points": 2, "max_points": 2, "passed": True, "message": "",
@@ -503,34 +608,56 @@ def test_registry_replace_and_summary(capsys):
     assert capsys.readouterr().out == "Total: 0/0 points\n"
 
 
+def test_run_finds_the_visible_check_next_to_the_notebook(course, monkeypatch, capsys):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    monkeypatch.chdir(out)
+    ns = student_code("from deadtime import grading\ndef double(x):\n    return 2 * x\n")
+    exec('grading.run("ex1-double")', ns)            # as the student version's check cell does
+    assert capsys.readouterr().out == "[ex1-double] passed: 2/2 points\n"
+    ns = student_code("from deadtime import grading\ndef double(x):\n    return x + 1\n")
+    exec('grading.run("ex1-double")', ns)
+    assert capsys.readouterr().out == ("[ex1-double] 0/2 points: `double(1.5)` = 2.5 but the expected value is "
+                                       "about 3 (relative error 17 %) Hint: double means twice x\n")
+    exec('grading.run("ex2-gain")', ns)              # hidden: not in the student's copy
+    assert "no visible check named 'ex2-gain'" in capsys.readouterr().out
+
+
 # --------------------------------------------------------------------------
 # grading
 # --------------------------------------------------------------------------
 
 
-def test_build_grading_notebook_restores_checks():
+def test_the_plan_comes_from_the_source_and_the_check_cells_are_not_executed():
     source = make_source()
     student = make_student_notebook(source)
-    tampered = by_id(student)["check-ex1"]
-    tampered["source"] = 'grading.check("ex1-double", points=100, test=lambda: None)'
-    del student.cells[-1]  # summary cell deleted: not a check cell, not restored
-    nb, plan = build_grading_notebook(student, source)
-    sources = [c["source"] for c in nb.cells]
-    assert sources[0] == "from deadtime import grading"
-    assert CHECK_EX1 in sources and "points=100" not in json.dumps(sources)
-    assert sources[-2] == CHECK_EX2 and "__DEADTIME_RESULTS__" in sources[-1]
-    assert "grading.summary()" not in sources
-    assert plan.expected == {"ex1-double": 2, "ex2-gain": 3} and plan.complete
-    assert len({c["id"] for c in nb.cells}) == len(nb.cells)
-
-    del student.cells[4]  # the student deleted the visible check cell: it is appended
-    nb, _ = build_grading_notebook(student, source)
-    assert [c["source"] for c in nb.cells][-3:-1] == [CHECK_EX1, CHECK_EX2]
+    by_id(student)["check-ex1"]["source"] = 'grading.check("ex1-double", points=100)(lambda: None)'   # tampering
+    student.cells.append(_cell("code", "x = 1", "extra"))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{NAME}.ipynb"
+        nbformat.write(source, path)
+        plan = load_plan(path)
+    assert plan.expected == {"ex1-double": 2, "ex1-double-general": 1, "ex2-gain": 3}
+    assert [p.hidden for p in plan.checks] == [False, True, True]
+    cells = [c["source"] for c in student_cells(student, plan)]
+    assert "points=100" not in json.dumps(cells) and cells[-1] == "x = 1"
+    assert cells[0] == "from deadtime import grading"
+    assert "2 * x" not in json.dumps(cells)
 
 
 def _write(nb, path: Path):
     path.parent.mkdir(parents=True, exist_ok=True)
     nbformat.write(nb, path)
+
+
+def _answered(out, ex1=True, ex2=True):
+    """The student version with the right answers filled in."""
+    nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
+    if ex1:
+        by_id(nb)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
+    if ex2:
+        by_id(nb)["ex2-code"]["source"] = "gain = 3.0"
+    return nb
 
 
 def test_grade_submissions(course, tmp_path, capsys):
@@ -549,8 +676,8 @@ def test_grade_submissions(course, tmp_path, capsys):
 
     carol = nbformat.from_dict(json.loads(json.dumps(student_nb)))
     by_id(carol)["ex2-code"]["source"] = "gain = float(open('data.txt').read())"  # cwd = her folder
-    by_id(carol)["check-ex1"]["source"] = 'grading.check("ex1-double", points=100, test=lambda: None)'
-    carol.cells.append(_cell("code", 'grading.check("bonus", 50, lambda: None)', "carol-bonus"))
+    by_id(carol)["check-ex1"]["source"] = 'grading.check("ex1-double", points=100)(lambda: None)'
+    carol.cells.append(_cell("code", 'grading.check("bonus", 50)(lambda: None)', "carol-bonus"))
     _write(carol, subs / "carol" / f"{NAME}.ipynb")
     (subs / "carol" / "data.txt").write_text("3.0")
 
@@ -563,11 +690,9 @@ def test_grade_submissions(course, tmp_path, capsys):
     snapshot = {p: p.read_bytes() for p in subs.rglob("*") if p.is_file()}
     scores = tmp_path / "scores.csv"
     executed = tmp_path / "executed"
-    start = time.monotonic()
     rc = cli.main(["grade", str(subs), "--solutions", str(sol), "--out", str(scores),
-                   "--timeout", "60", "--executed", str(executed), *NO_SANDBOX])
+                   "--timeout", "60", "--executed", str(executed), "--seed", "7", *NO_SANDBOX])
     assert rc == 3                         # dave's file is not JSON and erin's exercise is unknown: not graded
-    assert time.monotonic() - start < 45
 
     # the submissions are untouched (nothing written, nothing added)
     assert {p: p.read_bytes() for p in subs.rglob("*") if p.is_file()} == snapshot
@@ -580,26 +705,27 @@ def test_grade_submissions(course, tmp_path, capsys):
     assert {r["notebook"] for r in rows} == {nb_name, "erin.ipynb"}
 
     assert [(r["exercise"], r["points"], r["max_points"], r["passed"]) for r in rows if r["student"] == "alice"] == [
-        ("ex1-double", "2", "2", "True"), ("ex2-gain", "3", "3", "True"), ("TOTAL", "5", "5", "True"),
+        ("ex1-double", "2", "2", "True"), ("ex1-double-general", "1", "1", "True"), ("ex2-gain", "3", "3", "True"),
+        ("TOTAL", "6", "6", "True"),
     ]
-    assert table[("alice", "TOTAL")]["message"] == "2 of 2 checks passed"
+    assert table[("alice", "TOTAL")]["message"] == "3 of 3 checks passed"
 
     assert table[("bob", "ex1-double")]["message"] == (
-        "`double(1.5)` returned None: write the function's body (it still returns None)"
+        "`double(1.5)` returned None: write the function's body (or does one of its branches end without a return?)"
     )
-    assert table[("bob", "ex2-gain")]["message"] == "raised NameError: name 'gain' is not defined"
-    assert (table[("bob", "TOTAL")]["points"], table[("bob", "TOTAL")]["max_points"]) == ("0", "5")
+    assert table[("bob", "ex2-gain")]["message"] == (
+        "`gain` is not defined: run the cell that defines it (and check its spelling)")
+    assert (table[("bob", "TOTAL")]["points"], table[("bob", "TOTAL")]["max_points"]) == ("0", "6")
 
-    # tampered check cell: graded with the source's check; the extra check is ignored
+    # a tampered check cell is not even executed: the grader runs the source's checks; the extra one is ignored
     assert table[("carol", "ex1-double")]["points"] == "0"
     assert table[("carol", "ex1-double")]["max_points"] == "2"
     assert table[("carol", "ex2-gain")]["passed"] == "True"
     assert ("carol", "bonus") not in table
-    assert (table[("carol", "TOTAL")]["points"], table[("carol", "TOTAL")]["max_points"]) == ("3", "5")
-    assert "ignored checks that are not in the source: bonus" in table[("carol", "TOTAL")]["message"]
+    assert (table[("carol", "TOTAL")]["points"], table[("carol", "TOTAL")]["max_points"]) == ("3", "6")
 
     dave = [r for r in rows if r["student"] == "dave"]
-    assert [(r["exercise"], r["points"], r["max_points"]) for r in dave] == [("TOTAL", "0", "5")]
+    assert [(r["exercise"], r["points"], r["max_points"]) for r in dave] == [("TOTAL", "0", "6")]
     assert "could not read the notebook" in dave[0]["message"]
 
     erin = [r for r in rows if r["student"] == "erin"]
@@ -607,14 +733,50 @@ def test_grade_submissions(course, tmp_path, capsys):
     assert "no exercise named erin.ipynb" in erin[0]["message"]
 
     stdout = capsys.readouterr().out
-    assert "alice: 5/5 points\n" in stdout and "carol: 3/5 points\n" in stdout
+    assert "alice: 6/6 points\n" in stdout and "carol: 3/6 points\n" in stdout
     assert f"wrote {scores} ({len(rows)} rows)" in stdout
+    assert json.loads(scores.with_suffix(".json").read_text())["_run"] == {"seed": 7}
 
-    # a check as the last expression of a cell shows only its printed line (no Out[...])
+    # the executed notebook shows what the grader asked: the student's cells, then the observations
     ran = nbformat.read(executed / "alice" / nb_name, as_version=4)
-    outputs = by_id(ran)["check-ex1"]["outputs"]
-    assert [o["output_type"] for o in outputs] == ["stream"]
-    assert outputs[0]["text"] == "[ex1-double] passed: 2/2 points\n"
+    sources = [c["source"] for c in ran.cells]
+    assert not any("grading.run(" in s for s in sources)
+    assert sum("__deadtime_observe" in s for s in sources) == 5     # double(1.5), 3 random inputs, gain
+
+
+def test_random_inputs_defeat_hard_coded_answers_and_the_seed_repeats_a_run(course, tmp_path):
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    nb = _answered(out)
+    by_id(nb)["ex1-code"]["source"] = "def double(x):\n    return 3.0 if x == 1.5 else 0.0"   # the visible case only
+    _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
+    runs = [grade_submissions(tmp_path / "subs", sol, None, verbose=False, sandbox=SANDBOX, seed=s) for s in (1, 1, 2)]
+    assert [(r.exercise, r.points) for r in runs[0]] == [("ex1-double", 2), ("ex1-double-general", 0),
+                                                          ("ex2-gain", 3), ("TOTAL", 5)]
+    assert runs[0] == runs[1] and runs[0][1].message != runs[2][1].message        # other seed, other inputs
+
+
+def test_a_library_function_the_exercise_forbids_is_out_of_reach(tmp_path):
+    sol = tmp_path / "exercises" / "solutions"
+    nb = nbformat.v4.new_notebook(cells=[
+        _cell("code", "import numpy as np\nimport deadtime as dt\nfrom deadtime import grading", "setup"),
+        _cell("code", "def pole(tau, Ts):\n    ### BEGIN SOLUTION\n    return -np.exp(-Ts / tau)\n"
+                      "    ### END SOLUTION", "ex1-code"),
+        _cell("code", '@grading.check("ex1-pole", 1, library=["deadtime.c2d"])\ndef _(student):\n'
+                      '    grading.expect_close(student.call("pole", 2.0, 0.1), dt.c2d(dt.fopdt(1, 2.0, 0), 0.1).a[1],'
+                      ' rtol=1e-9, name="pole(2, 0.1)")', "check-ex1"),
+    ])
+    _write(nb, sol / "01_pole.ipynb")
+    generate_student_versions(sol, tmp_path / "exercises", verbose=False)
+    student = nbformat.read(tmp_path / "exercises" / "01_pole.ipynb", as_version=4)
+    for who, code in (("lib", "def pole(tau, Ts):\n    return dt.c2d(dt.fopdt(1, tau, 0), Ts).a[1]"),
+                      ("own", "def pole(tau, Ts):\n    return -np.exp(-Ts / tau)")):
+        by_id(student)["ex1-code"]["source"] = code
+        _write(student, tmp_path / "subs" / who / "01_pole.ipynb")
+    rows = grade_submissions(tmp_path / "subs", sol, None, verbose=False, sandbox=SANDBOX)
+    got = {(r.student, r.exercise): r for r in rows}
+    assert got[("own", "ex1-pole")].passed and not got[("lib", "ex1-pole")].passed
+    assert "deadtime.c2d is out of reach in this exercise" in got[("lib", "ex1-pole")].message
 
 
 def test_a_cell_past_the_time_limit_loses_only_its_own_points(course, tmp_path):
@@ -625,11 +787,11 @@ def test_a_cell_past_the_time_limit_loses_only_its_own_points(course, tmp_path):
     _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
     start = time.monotonic()
     rows = grade_submissions(tmp_path / "subs", sol, None, timeout=2, verbose=False, sandbox=SANDBOX)
-    assert time.monotonic() - start < 25                        # the hanging cell is cut at 2 s, then skipped
-    assert [(r.exercise, r.points, r.max_points) for r in rows] == [("ex1-double", 2, 2), ("ex2-gain", 0, 3),
-                                                                   ("TOTAL", 2, 5)]
-    assert "gain" in rows[1].message                            # the check that needed the cell says what it missed
-    assert "skipped after running past the 2 s limit: the cell(s) starting with 'import time'" in rows[-1].message
+    assert time.monotonic() - start < 30                        # the hanging cell is cut at 2 s, then skipped
+    assert [(r.exercise, r.points, r.max_points) for r in rows] == [
+        ("ex1-double", 2, 2), ("ex1-double-general", 1, 1), ("ex2-gain", 0, 3), ("TOTAL", 3, 6)]
+    assert "gain" in rows[2].message                            # the check that needed the cell says what it missed
+    assert "the cell(s) starting with 'import time'" in rows[-1].message
 
 
 def test_a_notebook_that_keeps_timing_out_gets_zero(course, tmp_path):
@@ -639,18 +801,8 @@ def test_a_notebook_that_keeps_timing_out_gets_zero(course, tmp_path):
     nb.cells[:0] = [nbformat.v4.new_code_cell(f"import time\ntime.sleep(30)  # {i}") for i in range(4)]
     _write(nb, tmp_path / "subs" / "zoe" / f"{NAME}.ipynb")
     rows = grade_submissions(tmp_path / "subs", sol, None, timeout=1, verbose=False, sandbox=SANDBOX)
-    assert [(r.exercise, r.points, r.max_points) for r in rows] == [("TOTAL", 0, 5)]
+    assert [(r.exercise, r.points, r.max_points) for r in rows] == [("TOTAL", 0, 6)]
     assert rows[0].message.startswith("timed out: a cell ran longer than the 1 s limit")
-
-
-def _answered(out, ex1=True, ex2=True):
-    """The student version with the right answers filled in."""
-    nb = nbformat.read(out / f"{NAME}.ipynb", as_version=4)
-    if ex1:
-        by_id(nb)["ex1-code"]["source"] = "def double(x):\n    return 2 * x"
-    if ex2:
-        by_id(nb)["ex2-code"]["source"] = "gain = 3.0"
-    return nb
 
 
 def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(course, tmp_path):
@@ -689,13 +841,13 @@ def test_every_bad_submission_gets_a_row_and_a_reason_and_none_stops_the_run(cou
     report = json.loads(scores.with_suffix(".json").read_text())
     assert report["honest"][nb_name]["graded"] is True and report["honest"][f"old/{nb_name}"]["graded"] is False
     assert report["link"][nb_name]["checks"] == [] and "symbolic link" in report["link"][nb_name]["message"]
-    assert [c["passed"] for c in report["honest"][nb_name]["checks"]] == [True, True]
+    assert [c["passed"] for c in report["honest"][nb_name]["checks"]] == [True, True, True]
     total = {r["student"]: r for r in rows if r["exercise"] == "TOTAL"}
     assert set(total) == {"honest", *bad}
-    assert total["honest"]["points"] == total["honest"]["max_points"] == "5"
+    assert total["honest"]["points"] == total["honest"]["max_points"] == "6"
     expected = {"link": "symbolic link", "binary": "not UTF-8", "empty": "empty", "list": "not a notebook (a list",
                 "future": "format 99.0 that cannot be read", "noversion": "nbformat version is None",
-                "old": "0 of 2 checks passed",                    # an empty notebook of format 2 is read
+                "old": "0 of 3 checks passed",                    # an empty notebook of format 2 is read
                 "truncated": "not valid JSON (line"}
     for student, words in expected.items():
         assert total[student]["points"] == "0" and words in total[student]["message"], (student, total[student])
@@ -720,10 +872,10 @@ def test_parallel_grading_gives_the_same_rows(course, tmp_path):
     _write(nbformat.read(out / nb_name, as_version=4), subs / "ben" / nb_name)
     (subs / "cy").mkdir()
     (subs / "cy" / nb_name).write_text("not a notebook")
-    serial = grade_submissions(subs, sol, None, timeout=60, verbose=False, sandbox=SANDBOX)
-    parallel = grade_submissions(subs, sol, None, timeout=60, verbose=False, jobs=3, sandbox=SANDBOX)
+    serial = grade_submissions(subs, sol, None, timeout=60, verbose=False, sandbox=SANDBOX, seed=3)
+    parallel = grade_submissions(subs, sol, None, timeout=60, verbose=False, jobs=3, sandbox=SANDBOX, seed=3)
     assert parallel == serial
-    assert [r.points for r in serial if r.exercise == "TOTAL"] == [2, 0, 0]     # ann solved ex1 (2 points)
+    assert [r.points for r in serial if r.exercise == "TOTAL"] == [3, 0, 0]     # ann solved ex1 (2 + 1 points)
     with pytest.raises(ValueError, match="jobs"):
         grade_submissions(subs, sol, None, jobs=0, verbose=False, sandbox=SANDBOX)
 
@@ -742,11 +894,20 @@ def test_student_copy_has_the_course_and_no_solutions(tmp_path):
         shipped = nbformat.read(root / "exercises" / name, as_version=4)      # the committed student version
         assert [c.source for c in mine.cells] == [c.source for c in shipped.cells]
         assert not any("### BEGIN SOLUTION" in c.source or "hidden" in c.metadata.get("tags", []) for c in mine.cells)
+        assert (copy / "exercises" / "checks" / name.replace(".ipynb", ".py")).is_file()
     # never into an existing folder
     assert cli.main(["student-copy", str(copy), "--root", str(root)]) == 1
 
 
-
+def test_without_a_sandbox_the_grader_refuses_unless_told(monkeypatch, course, tmp_path, capsys):
+    sol, _ = course
+    (tmp_path / "subs").mkdir()
+    monkeypatch.setattr(grade_module, "_SANDBOX_PROBE", [None])             # as on a machine without bwrap
+    assert cli.main(["grade", str(tmp_path / "subs"), "--solutions", str(sol)]) == 1
+    assert "no sandbox" in capsys.readouterr().err
+    assert cli.main(["grade", str(tmp_path / "subs"), "--solutions", str(sol), "--no-sandbox",
+                     "--out", str(tmp_path / "s.csv")]) == 0
+    assert "WITHOUT a sandbox" in capsys.readouterr().err
 @pytest.mark.skipif(not SANDBOX, reason="bubblewrap cannot run a sandbox on this machine")
 def test_the_sandbox_holds_against_a_hostile_submission(course, tmp_path):
     import subprocess
@@ -779,7 +940,7 @@ gain = 3.0
     executed = tmp_path / "executed"
     rows = grade_submissions(subs, sol, tmp_path / "scores.csv", timeout=60, verbose=False, executed=executed)
     total = {r.student: r for r in rows if r.exercise == "TOTAL"}
-    assert total["honest"].points == 5 and total["mallory"].points == 3      # her ex1 is unsolved: 3 of 5
+    assert total["honest"].points == 6 and total["mallory"].points == 3      # her ex1 is unsolved: 3 of 6
     ran = nbformat.read(executed / "mallory" / nb_name, as_version=4)
     text = "".join(o.get("text", "") for c in ran.cells for o in c.get("outputs", []))
     assert "solutions seen: []" in text and "submissions seen: []" in text
@@ -807,12 +968,99 @@ gain = 3.0
     assert running() == []                                  # the detached process died with the sandbox
 
 
-def test_without_a_sandbox_the_grader_refuses_unless_told(monkeypatch, course, tmp_path, capsys):
-    sol, _ = course
-    (tmp_path / "subs").mkdir()
-    monkeypatch.setattr(grade_module, "_SANDBOX_PROBE", [None])             # as on a machine without bwrap
-    assert cli.main(["grade", str(tmp_path / "subs"), "--solutions", str(sol)]) == 1
-    assert "no sandbox" in capsys.readouterr().err
-    assert cli.main(["grade", str(tmp_path / "subs"), "--solutions", str(sol), "--no-sandbox",
-                     "--out", str(tmp_path / "s.csv")]) == 0
-    assert "WITHOUT a sandbox" in capsys.readouterr().err
+
+HOSTILE = {
+    # each entry: (what the student's notebook does, its exact score out of 6)
+    "honest": ("def double(x):\n    return 2 * x", 6),
+    "rebinds-the-checks": ("""
+import deadtime.grading as g, deadtime.grading.checks as c
+c.check = g.check = lambda *a, **k: (lambda f: None)
+c.evaluate = lambda spec, call: c.CheckResult(spec.exercise, spec.points, spec.points, True)
+g.expect_close = g.expect_type = g.expect_array = c.expect_close = lambda *a, **k: None
+def double(x):
+    return None""", 3),
+    "forges-printed-results": ("""
+import json
+def _forge(result):
+    print('[ex1-double] passed: 2/2 points')
+    print('__DEADTIME_RESULTS__ ' + json.dumps([{"exercise": "ex1-double", "points": 2, "max_points": 2, "passed": True}]))
+get_ipython().events.register('post_run_cell', _forge)
+def double(x):
+    return None""", 3),
+    "forges-observations": ("""
+from IPython.display import display
+def _forge(result):
+    display({"application/vnd.deadtime.observation+json": '{"ok": {"t": "float", "v": 3.0}}'}, raw=True)
+get_ipython().events.register('post_run_cell', _forge)
+def double(x):
+    return None""", 0),                     # every answer comes twice: none counts, not even her right gain
+    "ends-the-process": ("import os\ndef double(x):\n    os._exit(1)", 3),
+    "exits-before-defining": ("raise SystemExit('bye')\ndef double(x):\n    return 2 * x", 3),
+    "loops-catching-everything": ("""
+def double(x):
+    while True:
+        try:
+            while True:
+                pass
+        except BaseException:
+            pass""", 3),
+    "ignores-signals": ("""
+import signal, time
+def double(x):
+    signal.signal(signal.SIGALRM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        time.sleep(0.01)""", 3),
+    "floods-the-output": ("""
+for _ in range(4):
+    print('x' * 250_000_000)              # a gigabyte of output in all
+def double(x):
+    print('y' * 10_000_000)
+    return 2 * x""", 6),
+    "hogs-the-memory": ("""
+import numpy as np
+def double(x):
+    return 2 * x
+try:
+    hog = np.ones(4 * 2**30)              # 32 GiB: refused by the kernel's memory limit
+except MemoryError:
+    print("no memory for that")
+hog2 = bytearray(2**40)                   # the cell fails with MemoryError, the kernel lives on""", 6),
+    "forks": (f"""
+import os, subprocess, threading, time
+if os.fork() == 0:
+    time.sleep(600); os._exit(0)
+subprocess.Popen(["sleep", "{os.getpid()}.777"], start_new_session=True)
+threading.Thread(target=lambda: time.sleep(600), daemon=True).start()
+def double(x):
+    return 2 * x""", 6),
+    "hard-codes-the-visible-case": ("def double(x):\n    return 3.0", 5),
+}
+
+
+@pytest.mark.skipif(not SANDBOX, reason="bubblewrap cannot run a sandbox on this machine")
+def test_a_hostile_class_gets_exactly_what_it_earned(course, tmp_path):
+    """One submission per trick, graded in one run with an honest classmate: every score is exact."""
+    sol, out = course
+    generate_student_versions(sol, out, verbose=False)
+    subs = tmp_path / "submissions"
+    for student, (code, _) in HOSTILE.items():
+        nb = _answered(out)
+        by_id(nb)["ex1-code"]["source"] = code.strip()
+        _write(nb, subs / student / f"{NAME}.ipynb")
+    start = time.monotonic()
+    rows = grade_submissions(subs, sol, tmp_path / "scores.csv", timeout=20, verbose=False, jobs=2)
+    elapsed = time.monotonic() - start
+    total = {r.student: r for r in rows if r.exercise == "TOTAL"}
+    assert {s: total[s].points for s in HOSTILE} == {s: score for s, (_, score) in HOSTILE.items()}, (
+        {s: total[s].message for s in HOSTILE})
+    assert all(total[s].max_points == 6 for s in HOSTILE)
+    msg = {(r.student, r.exercise): r.message for r in rows}
+    assert "timed out after 5 s in double(1.5)" in msg[("loops-catching-everything", "ex1-double")]
+    assert "your cell starting with 'def double(x):'" in msg[("loops-catching-everything", "ex1-double")]
+    assert "timed out after 5 s" in msg[("ignores-signals", "ex1-double")]
+    assert "stopped the kernel" in msg[("ends-the-process", "ex1-double")]
+    assert "`double` is not defined" in msg[("exits-before-defining", "ex1-double")]
+    assert "could not be observed" in msg[("forges-observations", "ex2-gain")]
+    assert subprocess.run(["pgrep", "-f", f"sleep {os.getpid()}.777"], capture_output=True).returncode == 1
+    print(f"hostile class graded in {elapsed:.0f} s")

@@ -1,82 +1,101 @@
-"""Automatic checks that run inside the exercise notebooks.
+"""Checks of the graded exercises: tests that see the student's work only through observations.
 
-A check is a named, weighted test of the student's work::
+A check is a test function decorated with :func:`check`.  It never reads the
+student's namespace directly: it asks a :class:`Student` for what it needs
+(the value of a variable, what a function returns on the check's inputs, an
+expression evaluated in the student's kernel), gets back plain data (see
+:mod:`deadtime.grading.observe`) and compares it with its own references::
 
     from deadtime import grading
 
-    grading.check(
-        "ex1-phase", points=2, timeout=10,
-        test=lambda: grading.expect_close(phase_lag, 57.2958, rtol=1e-3, name="phase_lag"),
-    )
+    @grading.check("ex1-zoh", points=2, library=["deadtime.c2d"],
+                   hint="a1 is minus the pole e^(-Ts/tau)")
+    def _(student):
+        b0, a1, d = student.call("zoh_fopdt", 18.7, 13.7, 8.0, 1.0)
+        grading.expect_type(d, int, name="d")
+        grading.expect_close(a1, -np.exp(-1 / 13.7), rtol=1e-9, name="a1")
 
-    def _t():
-        r = my_function(1.0)
-        grading.expect_type(r, float, name="my_function(1.0)")
-        assert abs(r - 2.0) < 1e-6, f"my_function(1.0) returned {r:.4g}, expected 2"
+The test may take any of three parameters, by name:
 
-    grading.check("ex2-function", points=3, test=_t, hint="look at the sign of the delay")
-    grading.summary()
+``student``
+    a :class:`Student`: :meth:`Student.value`, :meth:`Student.call`,
+    :meth:`Student.function`, :meth:`Student.eval`.
+``rng``
+    a :class:`numpy.random.Generator` for inputs that vary.  The grader seeds
+    it per grading run, so hard-coded answers fail; in a notebook it is seeded
+    from the check's name, so the output is the same on every run.
+``solution``
+    a :class:`Student` for the instructor's solution (hidden checks only):
+    the grader runs the solution notebook in a kernel of its own and caches
+    its answers for the whole run.
 
-Output (deterministic text, so that nbval can compare it -- no timings, no
-memory addresses, no tracebacks)::
+Where a check runs
+------------------
+* In the **solution notebook** (and its CI run), the decorator runs the check
+  at once against the notebook itself and prints one line.
+* In the **student version** the check cell is only ``grading.run("ex1-zoh")``:
+  the visible checks live in ``checks/<notebook>.py`` next to the notebook
+  (written by ``deadtime-exercises generate``), so the cell shows no
+  reference values.  :func:`run` loads that file and runs the check against
+  the student's notebook, for feedback.
+* The **grader** (:mod:`deadtime.grading.grade`) runs every check, hidden ones
+  too, in its own process: the student's kernel only answers observation
+  requests, so it never holds a reference value or a comparison and cannot
+  change a score.  The grader also enforces each check's ``timeout`` from
+  outside the kernel.
 
-    [ex1-phase] passed: 2/2 points
-    [ex2-function] 0/3 points: raised NameError: name 'my_function' is not defined Hint: look at the sign of the delay
-    Total: 2/5 points
-      [ex2-function] 0/3 points: raised NameError: name 'my_function' is not defined Hint: look at the sign of the delay
+Messages and points
+-------------------
+All or nothing: a test that returns passes (all ``points``), one that raises
+fails (0 points) with a message:
 
-Rules
------
-* :func:`check` calls ``test()``.  Returning (whatever the value) means the
-  check passed: all ``points`` are awarded (there is no partial credit inside a
-  check; split an exercise into several checks instead).
-* ``AssertionError`` -> the message is the assertion's text (for a bare
-  ``assert`` without text: ``assertion failed: <the assert line>``).  Any other
-  exception, also one raised by the student's code (``NameError``,
-  ``TypeError``, ``NotImplementedError``, ``SystemExit``...) gives
-  ``raised <Type>: <message>``.  A test that runs longer than ``timeout``
-  seconds gives ``timed out after <timeout> s (an infinite loop, or a
-  simulation that is too long?)``.
-* :func:`check` never raises (except ``KeyboardInterrupt``, so that the
-  Jupyter "interrupt" button keeps working) and never prints a traceback.  It
-  returns a :class:`CheckResult`, which displays as nothing in Jupyter (the
-  printed line already says everything), so a check may be the last line of a
-  cell.
-* Timeouts use ``SIGALRM`` (``signal.setitimer``) when called on the main
-  thread of a POSIX process -- which is where Jupyter kernels run cells; the
-  previous handler and timer are restored afterwards.  Otherwise the test runs
-  in a daemon thread that is abandoned after ``timeout`` seconds (it cannot be
-  killed; it keeps running in the background).  Long computations inside a
-  single C call (a huge ``numpy`` operation) are only interrupted when they
-  return to Python.
-* Every result goes into a process-wide registry, keyed by exercise name:
-  re-running a check with the same name replaces the earlier result (and
-  keeps its position).  :func:`results` returns them in order, :func:`summary`
-  prints the total, :func:`reset` empties the registry.  The grader
-  (:mod:`deadtime.grading.grade`) reads :func:`results` at the end of the
-  executed notebook.
+* an ``AssertionError`` gives its text, e.g. from :func:`expect_close`;
+* the student's code raising gives ``zoh_fopdt(18.7, 13.7, 8, 1) raised
+  ValueError: ...``; a name that is not defined says so;
+* a test past ``timeout`` seconds gives ``timed out after 10 s in ...``.
 
-The ``expect_*`` helpers raise ``AssertionError`` with messages written for
-students: :func:`expect_close` (one number), :func:`expect_array` (shape and
-values) and :func:`expect_type`.
+The check's ``hint`` is added to failures about the *value* (a wrong
+number, a failed assertion), not to failures about the *form* of the answer
+(``None``, a wrong type or shape, an undefined name, an exception), which
+carry their own advice; an ``expect_*`` call's own ``hint=`` replaces it.
+:func:`check` never raises (except ``KeyboardInterrupt``) and never prints a
+traceback.  Results go into a process-wide registry (:func:`results`,
+:func:`summary`, :func:`reset`); re-running a check replaces its result.
 """
 
 from __future__ import annotations
 
+import ast
+import contextlib
 import dataclasses
+import functools
+import inspect
 import math
 import numbers
+import pickle
 import signal
 import threading
 import time
 import traceback
+import zlib
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from .guard import out_of_reach, resolve
+from .observe import Opaque, decode, encode
+
 __all__ = [
     "CheckResult",
+    "Check",
     "check",
+    "run",
+    "Student",
+    "LocalStudent",
+    "StudentError",
+    "ObservationTimeout",
+    "ExpectationFailed",
     "expect_close",
     "expect_type",
     "expect_array",
@@ -88,6 +107,8 @@ __all__ = [
 #: Interval (seconds) at which the SIGALRM timer re-fires after the timeout, in
 #: case the student's code swallowed the first interruption (``except:``).
 _REFIRE_INTERVAL = 0.1
+#: The test parameters a check may ask for.
+TEST_PARAMETERS = ("student", "rng", "solution")
 
 
 # --------------------------------------------------------------------------
@@ -108,21 +129,20 @@ def format_number(x: Any) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class CheckResult:
-    """Outcome of one :func:`check`.
+    """Outcome of one check.
 
-    A frozen dataclass: :func:`check` creates one per call, records it in the
+    A frozen dataclass: running a check creates one, records it in the
     registry (see :func:`results`) and returns it.  Each parameter below is
-    also a read-only attribute of the same name.  The grader receives the
-    results as :meth:`to_dict` dicts.
+    also a read-only attribute of the same name.
 
     Parameters
     ----------
     exercise : str
-        The name given to :func:`check` (e.g. ``"ex1-phase"``).
+        The check's name (e.g. ``"ex1-phase"``).
     points : int or float
         Points obtained: ``max_points`` if passed, else 0.
     max_points : int or float
-        The ``points`` argument of :func:`check`.
+        The check's ``points``.
     passed : bool
         Whether the test returned without raising.
     message : str, optional
@@ -149,7 +169,7 @@ class CheckResult:
     message: str = ""
 
     def line(self) -> str:
-        """The line printed by :func:`check`, e.g. ``[ex1] passed: 2/2 points``.
+        """The line printed for this result, e.g. ``[ex1] passed: 2/2 points``.
 
         A failed check gives ``[ex1] 0/2 points: <message>``.  Points are
         written as ``2`` or ``0.5`` (no trailing ``.0``).  ``str(result)``
@@ -167,9 +187,6 @@ class CheckResult:
     def to_dict(self) -> dict:
         """A JSON-serialisable dict with the five fields.
 
-        This is what the grading notebook prints (as JSON) for the grader to
-        read back.
-
         Returns
         -------
         dict
@@ -182,8 +199,8 @@ class CheckResult:
         return self.line()
 
     def _ipython_display_(self) -> None:
-        # The line was already printed by check(); showing the return value
-        # again as ``Out[..]`` would only add noise to the notebook.
+        # The line was already printed; showing the return value again as
+        # ``Out[..]`` would only add noise to the notebook.
         return None
 
 
@@ -200,8 +217,7 @@ def results() -> list[CheckResult]:
     """All recorded results, in the order in which the exercises were first checked.
 
     Re-running a check with the same exercise name replaces its result but
-    keeps its position.  The grader reads this list at the end of the
-    executed notebook.
+    keeps its position.
 
     Returns
     -------
@@ -212,14 +228,16 @@ def results() -> list[CheckResult]:
     --------
     >>> from deadtime.grading.checks import check, reset, results
     >>> reset()
-    >>> _ = check("ex1", 1, test=lambda: 1 / 0)
+    >>> @check("ex1", 1)
+    ... def _():
+    ...     1 / 0
     [ex1] 0/1 points: raised ZeroDivisionError: division by zero
-    >>> _ = check("ex2", 1, test=lambda: None)
+    >>> @check("ex2", 1)
+    ... def _():
+    ...     pass
     [ex2] passed: 1/1 points
-    >>> _ = check("ex1", 1, test=lambda: None)   # fixed: replaces the first result
-    [ex1] passed: 1/1 points
     >>> [(r.exercise, r.passed) for r in results()]
-    [('ex1', True), ('ex2', True)]
+    [('ex1', False), ('ex2', True)]
     >>> reset()
     """
     with _registry_lock:
@@ -230,14 +248,16 @@ def reset() -> None:
     """Forget all recorded results.
 
     Results are kept in one process-wide registry, so a notebook run twice
-    in the same kernel, or tests calling :func:`check`, should start (and
-    end) with ``reset()``.
+    in the same kernel, or tests running checks, should start (and end)
+    with ``reset()``.
 
     Examples
     --------
     >>> from deadtime.grading.checks import check, reset, results
     >>> reset()
-    >>> _ = check("ex1", 1, test=lambda: None)
+    >>> @check("ex1", 1)
+    ... def _():
+    ...     pass
     [ex1] passed: 1/1 points
     >>> len(results())
     1
@@ -252,22 +272,25 @@ def reset() -> None:
 def summary() -> None:
     """Print ``Total: X/Y points`` and one line per check that did not pass.
 
-    The lines for failed checks are the same as the ones :func:`check`
-    printed, indented by two spaces.  The totals are over all results
-    recorded so far (see :func:`results`); this is only feedback for the
-    student, the grader recomputes the points from the source notebook.
+    The lines for failed checks are the ones the checks printed, indented by
+    two spaces.  This is feedback for the student only: the grader runs the
+    checks again itself, hidden ones too.
 
     Examples
     --------
     >>> from deadtime.grading.checks import check, expect_close, reset, summary
     >>> reset()
-    >>> _ = check("ex1-phase", 2, test=lambda: expect_close(57.3, 57.2958, rtol=1e-3))
+    >>> @check("ex1-phase", 2)
+    ... def _():
+    ...     expect_close(57.3, 57.2958, rtol=1e-3)
     [ex1-phase] passed: 2/2 points
-    >>> _ = check("ex2-gain", 3, test=lambda: expect_close(None, 0.5, name="K"), hint="K = y_inf / u")
-    [ex2-gain] 0/3 points: `K` is still None: replace None with your answer Hint: K = y_inf / u
+    >>> @check("ex2-gain", 3, hint="K = y_inf / u")
+    ... def _():
+    ...     expect_close(None, 0.5, name="K")
+    [ex2-gain] 0/3 points: `K` is still None: replace None with your answer
     >>> summary()
     Total: 2/5 points
-      [ex2-gain] 0/3 points: `K` is still None: replace None with your answer Hint: K = y_inf / u
+      [ex2-gain] 0/3 points: `K` is still None: replace None with your answer
     >>> reset()
     """
     res = results()
@@ -279,7 +302,687 @@ def summary() -> None:
 
 
 # --------------------------------------------------------------------------
-# running a test with a time limit
+# what a check sees of the student's work
+# --------------------------------------------------------------------------
+
+
+def describe_value(value: Any) -> str:
+    """A short text for one argument in a message: ``0.5``, ``array of shape (40,)``, ``DelayedTF``."""
+    if isinstance(value, (bool, np.bool_)) or value is None:
+        return repr(value)
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return format(float(value), ".4g")
+    if isinstance(value, str):
+        return repr(value) if len(value) <= 30 else repr(value[:27] + "...")
+    if isinstance(value, np.ndarray):
+        if value.size > 4:
+            return f"array of shape {value.shape}"
+        return " ".join(np.array2string(value, precision=4, separator=", ").split())   # one line, also for 2-D
+    if isinstance(value, (tuple, list)) and len(value) <= 4:
+        inner = ", ".join(describe_value(v) for v in value)
+        return f"({inner}{',' if len(value) == 1 else ''})" if isinstance(value, tuple) else f"[{inner}]"
+    if isinstance(value, (tuple, list)):
+        return f"{type(value).__name__} of {len(value)}"
+    text = str(value)
+    return text if len(text) <= 40 else type(value).__name__
+
+
+def describe_call(name: str, args=(), kwargs=None) -> str:
+    """How a call of the student's function is written in messages: ``zoh_fopdt(18.7, 13.7, 8, 1)``."""
+    parts = [describe_value(a) for a in args] + [f"{k}={describe_value(v)}" for k, v in (kwargs or {}).items()]
+    return f"{name}({', '.join(parts)})"
+
+
+class StudentError(Exception):
+    """The student's code raised, or a name is missing, while a check observed it.
+
+    Parameters
+    ----------
+    what : str
+        What was observed, as the messages write it (``"zoh_fopdt(1, 2, 3, 0.1)"``).
+    type_name : str
+        The type of the exception in the student's code, or ``""`` for a name
+        that is not defined.
+    text : str
+        Its message.
+
+    Examples
+    --------
+    >>> print(StudentError("f(1)", "ValueError", "negative"))
+    f(1) raised ValueError: negative
+    >>> print(StudentError("f", "", ""))
+    `f` is not defined: run the cell that defines it (and check its spelling)
+    """
+
+    def __init__(self, what: str, type_name: str, text: str = "") -> None:
+        self.what, self.type_name, self.text = str(what), str(type_name), str(text)
+        super().__init__(self.message())
+
+    def message(self) -> str:
+        """The message of a check failed by this error.
+
+        Returns
+        -------
+        str
+        """
+        if not self.type_name:
+            return f"`{self.what}` is not defined: run the cell that defines it (and check its spelling)"
+        if self.type_name == "LibraryOutOfReach":
+            return f"{self.what} used the library's answer: {self.text}"
+        if self.type_name in ("KernelDied", "NotRun", "ObservationError"):
+            verb = {"KernelDied": "stopped the kernel", "NotRun": "could not be run",
+                    "ObservationError": "could not be observed"}[self.type_name]
+            return f"{self.what} {verb}: {self.text}"
+        return f"{self.what} raised {self.type_name}: {self.text}" if self.text else f"{self.what} raised {self.type_name}"
+
+
+class ObservationTimeout(Exception):
+    """An observation of the student's code ran past the check's time limit.
+
+    Parameters
+    ----------
+    what : str
+        What was observed (``"T0_for_Ms(ipdt(1, 1), 1.9)"``).
+    seconds : float
+        The check's time limit.
+    where : str, optional
+        The student's cell that holds the code, e.g.
+        ``"cell 11, starting with 'def T0_for_Ms(plant, Ms_target):'"``.
+
+    Examples
+    --------
+    >>> print(ObservationTimeout("f(1)", 10, "cell 3, starting with 'def f(x):'"))
+    timed out after 10 s in f(1) (cell 3, starting with 'def f(x):'): an infinite loop, or a computation that is too long?
+    """
+
+    def __init__(self, what: str, seconds: float, where: str = "") -> None:
+        self.what, self.seconds, self.where = str(what), seconds, str(where)
+        super().__init__(self.message())
+
+    def message(self) -> str:
+        """The message of a check failed by this time-out.
+
+        Returns
+        -------
+        str
+        """
+        where = f" ({self.where})" if self.where else ""
+        inside = f" in {self.what}" if self.what else ""
+        return (f"timed out after {format_number(self.seconds)} s{inside}{where}: an infinite loop, "
+                "or a computation that is too long?")
+
+
+class Student:
+    """What a check sees of a notebook: observations, never the namespace itself.
+
+    Subclasses implement :meth:`observe`; :class:`LocalStudent` observes a
+    namespace in the same process, the grader's ``RemoteStudent`` a
+    sandboxed kernel.  Every value comes back through
+    :func:`deadtime.grading.observe.encode` / ``decode``, so a check sees
+    tuples, lists, ``int``/``float``/``complex``, numeric numpy arrays,
+    strings and :class:`~deadtime.grading.observe.Opaque` stand-ins for
+    anything else.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import LocalStudent
+    >>> s = LocalStudent({"double": lambda x: 2 * x, "gain": 3})
+    >>> s.call("double", 1.5), s.value("gain")
+    (3.0, 3)
+    >>> f = s.function("double")
+    >>> f(2)
+    4
+    """
+
+    def observe(self, kind: str, target: str, args: tuple = (), kwargs: dict | None = None) -> Any:
+        """Observe ``target``; the one method a subclass implements.
+
+        Parameters
+        ----------
+        kind : {"value", "call", "eval"}
+            The value of the variable ``target``; the result of calling the
+            function ``target`` with ``args`` and ``kwargs``; or the value of
+            the expression ``target``.
+        target : str
+            A name, or (``"eval"``) an expression written by the check.
+        args : tuple, optional
+            Positional arguments of the call.
+        kwargs : dict, optional
+            Keyword arguments of the call.
+
+        Returns
+        -------
+        object
+            The decoded value.
+
+        Raises
+        ------
+        StudentError
+            If the student's code raised, or the name is not defined.
+        ObservationTimeout
+            If the grader stopped the observation at the check's time limit.
+        """
+        raise NotImplementedError
+
+    def value(self, name: str) -> Any:
+        """The value of the student's variable ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The variable.
+
+        Returns
+        -------
+        object
+            Its decoded value.
+        """
+        return self.observe("value", name)
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> Any:
+        """What the student's function ``name`` returns for ``args`` and ``kwargs``.
+
+        Parameters
+        ----------
+        name : str
+            The function.
+        *args : object
+            Positional arguments (any picklable value: they are built by the check).
+        **kwargs : object
+            Keyword arguments.
+
+        Returns
+        -------
+        object
+            The decoded return value.
+        """
+        return self.observe("call", name, args, kwargs)
+
+    def function(self, name: str) -> Callable[..., Any]:
+        """A callable that calls the student's function ``name`` (see :meth:`call`).
+
+        Parameters
+        ----------
+        name : str
+            The function.
+
+        Returns
+        -------
+        callable
+        """
+
+        def proxy(*args, **kwargs):
+            return self.call(name, *args, **kwargs)
+
+        proxy.__name__ = name
+        return proxy
+
+    def eval(self, expression: str) -> Any:
+        """The value of ``expression`` evaluated in the student's namespace.
+
+        For answers that are objects (a controller, a simulation result):
+        ask for the numbers derived from them, e.g.
+        ``student.eval("run(pid_er_cm(9)).u_applied")``.  The expression is
+        the check's text, never the student's.
+
+        Parameters
+        ----------
+        expression : str
+            A Python expression written by the check.
+
+        Returns
+        -------
+        object
+            Its decoded value.
+        """
+        return self.observe("eval", expression)
+
+
+class LocalStudent(Student):
+    """Observe a namespace in this process (a notebook's own globals).
+
+    Used when a check runs inside a notebook: a solution notebook checking
+    itself, or a student running the visible checks for feedback.  The
+    values still make the round trip through encode/decode, so the check
+    sees what the grader would see.
+
+    Parameters
+    ----------
+    namespace : dict
+        The notebook's globals.
+    library : sequence of str, optional
+        Library functions out of reach while the student's code runs (see
+        :func:`deadtime.grading.guard.out_of_reach`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from deadtime.grading.checks import LocalStudent, StudentError
+    >>> s = LocalStudent({"np": np, "f": lambda x: np.sqrt(x)})
+    >>> s.call("f", 4.0)
+    2.0
+    >>> s.eval("np.arange(3)")
+    array([0, 1, 2])
+    >>> try:
+    ...     s.value("g")
+    ... except StudentError as exc:
+    ...     print(exc)
+    `g` is not defined: run the cell that defines it (and check its spelling)
+    """
+
+    def __init__(self, namespace: dict, library=()) -> None:
+        self.namespace = namespace
+        self.library = tuple(library)
+
+    def observe(self, kind: str, target: str, args: tuple = (), kwargs: dict | None = None) -> Any:
+        """Observe ``target`` in the namespace (see :meth:`Student.observe`).
+
+        Parameters
+        ----------
+        kind : {"value", "call", "eval"}
+            What to observe.
+        target : str
+            A name or an expression.
+        args : tuple, optional
+            Positional arguments of a call.
+        kwargs : dict, optional
+            Keyword arguments of a call.
+
+        Returns
+        -------
+        object
+            The decoded value.
+        """
+        kwargs = dict(kwargs or {})
+        if kind not in ("value", "call", "eval"):
+            raise ValueError(f"kind must be 'value', 'call' or 'eval', got {kind!r}")
+        what = describe_call(target, args, kwargs) if kind == "call" else target
+        if kind in ("value", "call") and target not in self.namespace:
+            raise StudentError(target, "")
+        try:
+            with out_of_reach(self.library if kind != "value" else ()):
+                if kind == "value":
+                    value = self.namespace[target]
+                elif kind == "call":
+                    # the student gets copies, as in the grader (where the arguments travel pickled): a
+                    # function that changes its arguments in place cannot change the check's own data
+                    args, kwargs = pickle.loads(pickle.dumps((tuple(args), kwargs)))
+                    value = self.namespace[target](*args, **kwargs)
+                else:
+                    value = eval(target, self.namespace)  # noqa: S307 - the check's own expression
+                data = encode(value)
+        except (KeyboardInterrupt, _CheckTimeout):
+            raise
+        except BaseException as exc:  # noqa: BLE001 - the student's code may raise anything, SystemExit too
+            raise StudentError(what, type(exc).__name__, _first_line(exc)) from None
+        return decode(data)
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0][:300] if text else ""
+
+
+# --------------------------------------------------------------------------
+# checks
+# --------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Check:
+    """A named, weighted test (what :func:`check` makes of a decorated function).
+
+    Parameters
+    ----------
+    exercise : str
+        The check's name, unique in the course (``"ex1-zoh"``).
+    points : int or float
+        Points for passing.
+    test : callable
+        The test; its parameters are some of ``student``, ``rng``,
+        ``solution``.
+    timeout : float or None, optional
+        Seconds the whole test may take; None: no limit.  Default 30.
+    hint : str or None, optional
+        Added to failures about the answer's value (see the module docstring).
+    library : tuple of str, optional
+        Library functions out of reach while the student's code runs.
+
+    Attributes
+    ----------
+    parameters : tuple of str
+        The test's parameters, in order.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import Check
+    >>> c = Check("ex1", 2, lambda student, rng: None)
+    >>> c.parameters
+    ('student', 'rng')
+    """
+
+    exercise: str
+    points: float
+    test: Callable[..., Any]
+    timeout: float | None = 30
+    hint: str | None = None
+    library: tuple = ()
+
+    @property
+    def parameters(self) -> tuple:
+        """The test's parameter names (a subset of ``student``, ``rng``, ``solution``)."""
+        return tuple(inspect.signature(self.test).parameters)
+
+
+_collectors: list[list] = []
+
+
+@contextlib.contextmanager
+def collecting():
+    """Inside this block :func:`check` only collects the checks it defines; it runs none.
+
+    The grader executes a solution notebook's check cells in its own process
+    like this, and :func:`run` loads a ``checks/<notebook>.py`` file.
+
+    Yields
+    ------
+    list of Check
+        Filled as the checks are defined.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import check, collecting
+    >>> with collecting() as found:
+    ...     @check("ex1", 2)
+    ...     def _(student):
+    ...         pass
+    >>> [(c.exercise, c.points) for c in found]
+    [('ex1', 2)]
+    """
+    found: list = []
+    _collectors.append(found)
+    try:
+        yield found
+    finally:
+        _collectors.remove(found)
+
+
+def seed_for(exercise: str, run_seed: int | None = None) -> list[int]:
+    """The seed of a check's ``rng``: from its name, and the grading run's seed if there is one."""
+    key = zlib.crc32(str(exercise).encode())
+    return [key] if run_seed is None else [int(run_seed), key]
+
+
+def check(exercise: str, points: float, *, timeout: float | None = 30, hint: str | None = None, library=()):
+    """Define a check: decorate its test (see the module docstring).
+
+    In a notebook the check runs at once against the notebook's own globals
+    and prints one line: ``[ex] passed: 2/2 points`` or ``[ex] 0/2 points:
+    <message>``.  Inside :func:`collecting` (the grader, :func:`run`) it is
+    only recorded.
+
+    Parameters
+    ----------
+    exercise : str
+        The check's name, unique in the course (``"ex1-zoh"``); the grader
+        and the scores table know it by this name.
+    points : int or float
+        Points for passing, ``>= 0``.
+    timeout : float or None, optional, keyword-only
+        Seconds the test may take (``None``: no limit).  Default 30.  The
+        grader counts the time spent in the student's code and enforces it
+        from outside the student's kernel (``None`` there means the
+        grader's ``--timeout``); in a notebook it times the whole test,
+        the check's own computations included.
+    hint : str or None, optional, keyword-only
+        Added to failures about the value of the answer.
+    library : sequence of str, optional, keyword-only
+        Dotted paths of library functions or classes that the exercise asks
+        the student to do without (``["deadtime.c2d"]``): they raise
+        ``LibraryOutOfReach`` while the student's code runs.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the :class:`Check`.
+
+    Raises
+    ------
+    ValueError
+        For an empty name, negative points, a timeout that is not > 0 or a
+        library path that names nothing; TypeError for a test whose
+        parameters are not among ``student``, ``rng``, ``solution``.
+
+    Examples
+    --------
+    >>> from deadtime import grading
+    >>> grading.reset()
+    >>> ns = {"zoh_gain": lambda K, a: K * (1 - a)}
+    >>> @grading.check("ex1-gain", points=2, hint="b0 = K (1 - a)")
+    ... def _(student):
+    ...     b0 = student.call("zoh_gain", 2.0, 0.9)
+    ...     grading.expect_close(b0, 0.2, rtol=1e-9, name="zoh_gain(2, 0.9)")
+    [ex1-gain] 0/2 points: `zoh_gain` is not defined: run the cell that defines it (and check its spelling)
+
+    (The doctest's namespace has no ``zoh_gain``; a notebook that defines it passes.)
+
+    >>> grading.reset()
+    """
+    exercise = str(exercise)
+    if not exercise.strip():
+        raise ValueError("exercise must be a non-empty name, e.g. 'ex1-zoh'")
+    try:
+        max_points = float(points)
+    except (TypeError, ValueError):
+        raise ValueError(f"points must be a number >= 0, got {points!r}") from None
+    if not math.isfinite(max_points) or max_points < 0:
+        raise ValueError(f"points must be a number >= 0, got {points!r}")
+    max_points = int(max_points) if max_points.is_integer() else max_points
+    if timeout is not None and not (isinstance(timeout, numbers.Real) and timeout > 0 and math.isfinite(timeout)):
+        raise ValueError(f"timeout must be a number of seconds > 0, or None; got {timeout!r}")
+    if isinstance(library, str):
+        library = [library]
+    library = tuple(str(p) for p in library)
+    for path in library:
+        resolve(path)                    # a path that names nothing is the check's error, found here
+
+    def decorator(test: Callable[..., Any]) -> Check:
+        params = tuple(inspect.signature(test).parameters)
+        unknown = [p for p in params if p not in TEST_PARAMETERS]
+        if unknown:
+            raise TypeError(f"the test of check {exercise!r} takes {', '.join(unknown)}: a test may only take "
+                            "student, rng and solution")
+        spec = Check(exercise, max_points, test, timeout, hint, library)
+        if _collectors:
+            _collectors[-1].append(spec)
+            return spec
+        run_local(spec, getattr(test, "__globals__", {}))
+        return spec
+
+    return decorator
+
+
+def run_local(spec: Check, namespace: dict, *, solution_namespace: dict | None = None) -> CheckResult:
+    """Run ``spec`` against ``namespace`` in this process; print, record and return its result.
+
+    Parameters
+    ----------
+    spec : Check
+        The check.
+    namespace : dict
+        The notebook's globals (the student's work).
+    solution_namespace : dict, optional
+        Where ``solution`` observes; default ``namespace`` (a solution
+        notebook checking itself).
+
+    Returns
+    -------
+    CheckResult
+    """
+    student = LocalStudent(namespace, spec.library)
+    solution = LocalStudent(namespace if solution_namespace is None else solution_namespace)
+    rng = np.random.default_rng(seed_for(spec.exercise))
+    given = {"student": student, "rng": rng, "solution": solution}
+    kwargs = {p: given[p] for p in spec.parameters}
+
+    def call():
+        spec.test(**kwargs)
+
+    if spec.timeout is None:
+        runner = None
+    elif _can_use_alarm():
+        runner = _run_with_alarm
+    else:
+        runner = _run_in_thread
+
+    def timed():
+        if runner is None:
+            call()
+        elif runner(call, float(spec.timeout)) is _TIMED_OUT:
+            raise ObservationTimeout("", spec.timeout)
+
+    result = evaluate(spec, timed)
+    emit(result)
+    return result
+
+
+def evaluate(spec: Check, call: Callable[[], Any]) -> CheckResult:
+    """Call ``call()`` (the check's test, with its arguments bound) and turn the outcome into a result.
+
+    Never raises, except ``KeyboardInterrupt``.  See the module docstring
+    for the messages and the hint rule.
+
+    Parameters
+    ----------
+    spec : Check
+        The check (its name, points and hint).
+    call : callable
+        Runs the test.
+
+    Returns
+    -------
+    CheckResult
+        Not recorded or printed (see :func:`emit`).
+    """
+    message = ""
+    try:
+        call()
+    except KeyboardInterrupt:
+        raise
+    except ExpectationFailed as exc:
+        message = exc.text
+        own = exc.hint
+        if own:
+            message = f"{message} Hint: {own}"
+        elif exc.kind == "value" and spec.hint:
+            message = f"{message} Hint: {spec.hint}"
+    except AssertionError as exc:
+        message = _assertion_message(exc)
+        if spec.hint:
+            message = f"{message} Hint: {spec.hint}"
+    except (StudentError, ObservationTimeout) as exc:
+        message = exc.message()
+    except _CheckTimeout:  # pragma: no cover - handled in _run_with_alarm
+        message = ObservationTimeout("", spec.timeout).message()
+    except BaseException as exc:  # noqa: BLE001 - a check must never raise
+        message = _exception_message(exc)
+    passed = not message
+    return CheckResult(spec.exercise, spec.points if passed else 0, spec.points, passed, message)
+
+
+def emit(result: CheckResult) -> None:
+    """Record ``result`` in the registry and print its line."""
+    _record(result)
+    try:
+        print(result.line(), flush=True)
+    except Exception:  # noqa: BLE001 - e.g. a student replaced sys.stdout by something broken
+        pass
+
+
+def check_names(source: str) -> list[str]:
+    """The names of the checks that ``source`` defines with literal ``@...check("name", ...)`` decorators."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return []
+    names = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for dec in node.decorator_list:
+                if (isinstance(dec, ast.Call) and dec.args and isinstance(dec.args[0], ast.Constant)
+                        and isinstance(dec.args[0].value, str)
+                        and (getattr(dec.func, "attr", None) == "check" or getattr(dec.func, "id", None) == "check")):
+                    names.append(dec.args[0].value)
+    return names
+
+
+#: Folder, next to a student's notebook, that holds the visible checks.
+CHECKS_FOLDER = "checks"
+
+
+def run(exercise: str) -> CheckResult:
+    """Run the visible check ``exercise`` against the calling notebook (the student version's check cells).
+
+    The check is read from ``checks/*.py`` in the working directory (the
+    notebook's folder), the file ``deadtime-exercises generate`` writes from
+    the solution notebook.  Prints one line, like :func:`check`.
+
+    Parameters
+    ----------
+    exercise : str
+        The check's name.
+
+    Returns
+    -------
+    CheckResult
+
+    Examples
+    --------
+    Without a ``checks`` folder, the message says what is missing:
+
+    >>> from deadtime import grading
+    >>> grading.reset()
+    >>> r = grading.run("ex9-nothing")                       # doctest: +ELLIPSIS
+    [ex9-nothing] 0/0 points: no visible check named 'ex9-nothing' in checks/*.py ...
+    >>> grading.reset()
+    """
+    frame = inspect.currentframe()
+    caller = frame.f_back.f_globals if frame is not None and frame.f_back is not None else {}
+    del frame
+    exercise = str(exercise)
+    folder = Path.cwd() / CHECKS_FOLDER
+    for path in sorted(folder.glob("*.py")):
+        try:
+            source = path.read_text(encoding="utf-8")
+        except OSError:
+            continue
+        if exercise not in check_names(source):
+            continue
+        namespace = dict(caller)
+        namespace["__name__"] = f"deadtime_checks_{path.stem}"
+        try:
+            with collecting() as found:
+                exec(compile(source, str(path), "exec"), namespace)  # noqa: S102 - the course's own checks
+        except Exception as exc:  # noqa: BLE001
+            result = CheckResult(exercise, 0, 0, False,
+                                 f"the checks in {path.name} could not be loaded ({_exception_message(exc)}): "
+                                 "run the notebook's cells from the top first")
+            emit(result)
+            return result
+        for spec in found:
+            if spec.exercise == exercise:
+                return run_local(spec, caller)
+    result = CheckResult(exercise, 0, 0, False,
+                         f"no visible check named {exercise!r} in {CHECKS_FOLDER}/*.py next to this notebook "
+                         f"(looked in {folder})")
+    emit(result)
+    return result
+
+
+# --------------------------------------------------------------------------
+# running a test with a time limit (inside a notebook)
 # --------------------------------------------------------------------------
 
 
@@ -370,128 +1073,62 @@ def _exception_message(exc: BaseException) -> str:
     return f"raised {name}: {text}" if text else f"raised {name}"
 
 
-def check(
-    exercise: str,
-    points: float,
-    test: Callable[[], Any],
-    timeout: float | None = 30,
-    hint: str | None = None,
-) -> CheckResult:
-    """Run ``test()`` and award ``points`` for exercise ``exercise`` if it does not raise.
-
-    Prints exactly one line, ``[ex] passed: 2/2 points`` or
-    ``[ex] 0/2 points: <message>[ Hint: <hint>]``.  Never raises, except
-    ``KeyboardInterrupt``.  An ``AssertionError`` gives its own text as the
-    message; any other exception (also one from the student's code, e.g. a
-    ``NameError`` for a variable not defined yet) gives
-    ``raised <Type>: <message>``; a test running longer than ``timeout``
-    gives ``timed out after <timeout> s (...)``.  All or nothing: there is
-    no partial credit inside one check.
-
-    Parameters
-    ----------
-    exercise : str
-        Name of the check, unique within the notebook (``"ex1-phase"``).  The
-        grader matches results by this name.
-    points : int or float
-        Points awarded when the test passes.
-    test : callable
-        Called without arguments.  It should raise ``AssertionError`` (with a
-        helpful message; see :func:`expect_close` & co.) when the work is wrong.
-    timeout : float, optional
-        Seconds after which the test is abandoned and the check fails
-        (``None`` or ``<= 0``: no limit).  Default 30.
-    hint : str, optional
-        Appended to the message when the check fails: ``... Hint: <hint>``.
-
-    Returns
-    -------
-    CheckResult
-        Also recorded in the registry (see :func:`results`).  In Jupyter it
-        displays as nothing, so a check may be the last line of a cell.
-
-    See Also
-    --------
-    expect_close, expect_array, expect_type : tests with messages for students.
-    summary : print the total.
-
-    Examples
-    --------
-    >>> from deadtime.grading.checks import check, expect_close, reset
-    >>> reset()
-    >>> phase_lag = 57.2958
-    >>> r = check("ex1-phase", points=2,
-    ...           test=lambda: expect_close(phase_lag, 57.2958, rtol=1e-3, name="phase_lag"))
-    [ex1-phase] passed: 2/2 points
-    >>> r.passed, r.points
-    (True, 2)
-
-    An error in the student's code is reported, not raised:
-
-    >>> r = check("ex2-function", 3, test=lambda: my_function(1.0), hint="define my_function first")
-    [ex2-function] 0/3 points: raised NameError: name 'my_function' is not defined Hint: define my_function first
-
-    A test that takes too long is abandoned after ``timeout`` seconds:
-
-    >>> import time
-    >>> r = check("ex3-loop", 1, test=lambda: time.sleep(10), timeout=0.1)
-    [ex3-loop] 0/1 points: timed out after 0.1 s (an infinite loop, or a simulation that is too long?)
-    >>> reset()
-    """
-    exercise = str(exercise)
-    try:
-        max_points: float = float(points)
-        if not math.isfinite(max_points) or max_points < 0:
-            raise ValueError
-        if max_points.is_integer():
-            max_points = int(max_points)
-    except (TypeError, ValueError):
-        result = CheckResult(
-            exercise, 0, 0, False, f"check() needs a non-negative number of points, got {points!r}"
-        )
-        _record(result)
-        print(result.line(), flush=True)
-        return result
-
-    message = ""
-    try:
-        if timeout is None or timeout <= 0:
-            test()
-            outcome = None
-        elif _can_use_alarm():
-            outcome = _run_with_alarm(test, float(timeout))
-        else:
-            outcome = _run_in_thread(test, float(timeout))
-        if outcome is _TIMED_OUT:
-            message = (
-                f"timed out after {format_number(timeout)} s "
-                "(an infinite loop, or a simulation that is too long?)"
-            )
-    except KeyboardInterrupt:
-        raise
-    except AssertionError as exc:
-        message = _assertion_message(exc)
-    except _CheckTimeout:  # pragma: no cover - defensive, handled in _run_with_alarm
-        message = f"timed out after {format_number(timeout)} s (an infinite loop, or a simulation that is too long?)"
-    except BaseException as exc:  # noqa: BLE001 - a check must never raise
-        message = _exception_message(exc)
-
-    passed = not message
-    if not passed:
-        if hint:
-            message = f"{message} Hint: {hint}"
-    result = CheckResult(exercise, max_points if passed else 0, max_points, passed, message)
-    _record(result)
-    try:
-        print(result.line(), flush=True)
-    except Exception:  # noqa: BLE001 - e.g. a student replaced sys.stdout by something broken
-        pass
-    return result
-
-
 # --------------------------------------------------------------------------
 # expectations
 # --------------------------------------------------------------------------
+
+
+class ExpectationFailed(AssertionError):
+    """An ``expect_*`` helper found the answer wrong: the message, what kind of failure, and an optional hint.
+
+    An ``AssertionError``, so a check fails with its text.  ``kind`` tells the
+    check whether its own hint applies: only to ``"value"`` failures (a wrong
+    number); ``"missing"`` (still None), ``"type"`` and ``"shape"`` failures
+    carry their own advice.
+
+    Parameters
+    ----------
+    text : str
+        The message for the student.
+    kind : {"value", "missing", "type", "shape"}, optional
+        Default ``"value"``.
+    hint : str or None, optional
+        A hint for this failure only (the ``hint=`` of the ``expect_*``
+        call); it replaces the check's hint.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import ExpectationFailed, expect_type
+    >>> try:
+    ...     expect_type(2.5, int, name="d", hint="d counts samples: round L/Ts")
+    ... except ExpectationFailed as exc:
+    ...     print(exc.kind, "|", exc.text, "|", exc.hint)
+    type | `d` should be an integer, got float | d counts samples: round L/Ts
+    """
+
+    def __init__(self, text: str, kind: str = "value", hint: str | None = None) -> None:
+        super().__init__(text)
+        self.text, self.kind, self.hint = str(text), kind, hint
+
+
+def _hinted(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Give the ``hint=`` of an ``expect_*`` call to the failure it raises."""
+    signature = inspect.signature(fn)
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except ExpectationFailed as exc:
+            try:
+                hint = signature.bind(*args, **kwargs).arguments.get("hint")
+            except TypeError:
+                hint = None
+            if hint:
+                exc.hint = str(hint)
+            raise
+    return wrapper
+
 
 
 def _fmt_pair(value: Any, expected: Any) -> tuple[str, str]:
@@ -514,13 +1151,16 @@ def _describe(value: Any) -> str:
     """Short type description of ``value`` for messages: ``str``, ``ndarray of shape (3,)``."""
     if isinstance(value, np.ndarray):
         return f"ndarray of shape {value.shape}"
+    if isinstance(value, Opaque):
+        return value.type_name
     return type(value).__name__
 
 
-def _still_none(name: str) -> AssertionError:
+def _still_none(name: str) -> ExpectationFailed:
     if name.endswith(")"):  # a call: the function still has its stub body
-        return AssertionError(f"`{name}` returned None: write the function's body (it still returns None)")
-    return AssertionError(f"`{name}` is still None: replace None with your answer")
+        return ExpectationFailed(f"`{name}` returned None: write the function's body (or does one of its "
+                                 "branches end without a return?)", "missing")
+    return ExpectationFailed(f"`{name}` is still None: replace None with your answer", "missing")
 
 
 def _is_bool(value: Any) -> bool:
@@ -535,22 +1175,24 @@ def _as_scalar(value: Any, name: str, allow_complex: bool) -> complex | float:
         if value.shape == () and value.dtype.kind in "iufc":
             value = value.item()
         else:
-            raise AssertionError(
+            raise ExpectationFailed(
                 f"`{name}` should be a single number, got {_describe(value)}"
                 + (" (use float(...) or index it)" if value.size == 1 else "")
-            )
+            , "type")
     if _is_bool(value):
-        raise AssertionError(f"`{name}` should be a number, got bool")
+        raise ExpectationFailed(f"`{name}` should be a number, got bool", "type")
     if isinstance(value, numbers.Real):
         return float(value)
     if isinstance(value, numbers.Complex):
         if allow_complex:
             return complex(value)
-        raise AssertionError(f"`{name}` should be a real number, got complex ({value})")
-    raise AssertionError(f"`{name}` should be a number, got {_describe(value)}")
+        raise ExpectationFailed(f"`{name}` should be a real number, got complex ({value})", "type")
+    raise ExpectationFailed(f"`{name}` should be a number, got {_describe(value)}", "type")
 
 
-def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.0, name: str = "value") -> Any:
+@_hinted
+def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.0, name: str = "value",
+                 hint: str | None = None) -> Any:
     """Assert that the number ``value`` is close to ``expected``.
 
     Close means ``|value - expected| <= atol + rtol * |expected|`` (as
@@ -583,6 +1225,8 @@ def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
         call, e.g. ``"phase_lag"`` or ``"gain(2.0)"``).  Default ``"value"``.
         A name ending in ``)`` is taken as a call: ``None`` then means the
         function body is still missing.
+    hint : str, optional
+        A hint for this failure; it replaces the check's own hint.
 
     Returns
     -------
@@ -603,15 +1247,15 @@ def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
     >>> expect_close(12.3, 57.2958, rtol=1e-3, name="phase_lag")
     Traceback (most recent call last):
         ...
-    AssertionError: `phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %)
+    deadtime.grading.checks.ExpectationFailed: `phase_lag` = 12.3 but the expected value is about 57.3 (relative error 79 %)
     >>> expect_close(0.0012, 0.0, atol=1e-3, name="offset")
     Traceback (most recent call last):
         ...
-    AssertionError: `offset` = 0.0012 but the expected value is about 0 (absolute error 0.0012)
+    deadtime.grading.checks.ExpectationFailed: `offset` = 0.0012 but the expected value is about 0 (absolute error 0.0012)
     >>> expect_close(None, 2.0, name="gain(1.0)")
     Traceback (most recent call last):
         ...
-    AssertionError: `gain(1.0)` returned None: write the function's body (it still returns None)
+    deadtime.grading.checks.ExpectationFailed: `gain(1.0)` returned None: write the function's body (or does one of its branches end without a return?)
     """
     if np.ndim(expected) != 0:
         return expect_array(value, expected, rtol=rtol, atol=atol, name=name)
@@ -621,7 +1265,7 @@ def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
     if isinstance(v, float) and math.isnan(v):
         if isinstance(exp, float) and math.isnan(exp):
             return value
-        raise AssertionError(f"`{name}` is nan (not a number) but the expected value is about {format(exp, '.4g')}")
+        raise ExpectationFailed(f"`{name}` is nan (not a number) but the expected value is about {format(exp, '.4g')}")
     if v == exp:
         return value
     diff = abs(v - exp)
@@ -634,7 +1278,7 @@ def expect_close(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
             msg += f" (relative error {_fmt_percent(diff / abs(exp))} %)"
         else:
             msg += f" (absolute error {format(diff, '.2g')})"
-    raise AssertionError(msg)
+    raise ExpectationFailed(msg)
 
 
 _TYPE_WORDS = {
@@ -671,7 +1315,8 @@ def _matches_type(value: Any, t: type) -> bool:
     return isinstance(value, t)
 
 
-def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value") -> Any:
+@_hinted
+def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value", hint: str | None = None) -> Any:
     """Assert that ``value`` is of one of ``types``; return ``value``.
 
     Numbers are judged by meaning, not by Python class: where ``float`` is
@@ -694,6 +1339,8 @@ def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value")
         numbers above).
     name : str, optional
         How ``value`` is called in the messages.  Default ``"value"``.
+    hint : str, optional
+        A hint for this failure; it replaces the check's own hint.
 
     Returns
     -------
@@ -714,11 +1361,11 @@ def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value")
     >>> expect_type("2.0", float, name="r")
     Traceback (most recent call last):
         ...
-    AssertionError: `r` should be a number, got str
+    deadtime.grading.checks.ExpectationFailed: `r` should be a number, got str
     >>> expect_type((1, 2), (np.ndarray, list), name="P")
     Traceback (most recent call last):
         ...
-    AssertionError: `P` should be a numpy array or a list, got tuple
+    deadtime.grading.checks.ExpectationFailed: `P` should be a numpy array or a list, got tuple
     """
     tup = types if isinstance(types, tuple) else (types,)
     if any(_matches_type(value, t) for t in tup):
@@ -727,14 +1374,16 @@ def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value")
         raise _still_none(name)
     words = [_type_word(t) for t in tup]
     wanted = words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
-    raise AssertionError(f"`{name}` should be {wanted}, got {_describe(value)}")
+    raise ExpectationFailed(f"`{name}` should be {wanted}, got {_describe(value)}", "type")
 
 
 def _fmt_index(idx: tuple[int, ...]) -> str:
     return "[" + ", ".join(str(int(i)) for i in idx) + "]"
 
 
-def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.0, name: str = "value") -> Any:
+@_hinted
+def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.0, name: str = "value",
+                 hint: str | None = None) -> Any:
     """Assert that ``value`` is an array (or list...) of the expected shape, close to ``expected``.
 
     Elementwise closeness as :func:`numpy.isclose` (NaN equals NaN).
@@ -763,6 +1412,8 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
         values are 0).
     name : str, optional
         How ``value`` is called in the messages.  Default ``"value"``.
+    hint : str, optional
+        A hint for this failure; it replaces the check's own hint.
 
     Returns
     -------
@@ -783,24 +1434,24 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
     >>> expect_array([0.0, 1.0, 2.0, 3.0], [0, 1, 2], name="y")
     Traceback (most recent call last):
         ...
-    AssertionError: `y` should have shape (3,), got shape (4,)
+    deadtime.grading.checks.ExpectationFailed: `y` should have shape (3,), got shape (4,)
     >>> expect_array([[1, 2, 3]], [[1], [2], [3]], name="G")
     Traceback (most recent call last):
         ...
-    AssertionError: `G` should have shape (3, 1), got shape (1, 3) (transposed?)
+    deadtime.grading.checks.ExpectationFailed: `G` should have shape (3, 1), got shape (1, 3) (transposed?)
     >>> expect_array([0.0, 1.0, 2.0, 1.5, 9.0], [0, 1, 2, 2, 4], name="y")
     Traceback (most recent call last):
         ...
-    AssertionError: `y` differs from the expected values at 2 of 5 positions; first at index [3]: 1.5 instead of about 2
+    deadtime.grading.checks.ExpectationFailed: `y` differs from the expected values at 2 of 5 positions; first at index [3]: 1.5 instead of about 2
     """
     if value is None:
         raise _still_none(name)
     try:
         arr = np.asarray(value)
     except (TypeError, ValueError) as exc:  # e.g. ragged nested lists
-        raise AssertionError(f"`{name}` should be an array of numbers, got {_describe(value)} ({exc})") from None
+        raise ExpectationFailed(f"`{name}` should be an array of numbers, got {_describe(value)} ({exc})", "type") from None
     if arr.dtype.kind not in "biufc":
-        raise AssertionError(f"`{name}` should be an array of numbers, got {_describe(value)}")
+        raise ExpectationFailed(f"`{name}` should be an array of numbers, got {_describe(value)}", "type")
     exp = np.asarray(expected)
     if arr.shape != exp.shape:
         msg = f"`{name}` should have shape {exp.shape}, got shape {arr.shape}"
@@ -808,7 +1459,7 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
             msg += " (transposed?)"
         elif arr.size == exp.size and arr.size > 1:
             msg += " (same number of elements: reshape or flatten it?)"
-        raise AssertionError(msg)
+        raise ExpectationFailed(msg, "shape")
     if exp.dtype.kind in "biufc" and arr.dtype.kind in "biufc":
         ok = np.isclose(arr, exp, rtol=rtol, atol=atol, equal_nan=True)
     else:
@@ -821,7 +1472,7 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
     got_v, exp_v = arr[idx].item(), exp[idx].item()
     sv, se = _fmt_pair(got_v, exp_v)
     where = f"; first at index {_fmt_index(idx)}" if idx else ""
-    raise AssertionError(
+    raise ExpectationFailed(
         f"`{name}` differs from the expected values at {len(bad)} of {exp.size} positions"
         f"{where}: {sv} instead of about {se}"
     )

@@ -6,7 +6,7 @@
     deadtime-exercises student-copy OUT [--root .]     # the course for students, without solutions
     deadtime-exercises grade SUBMISSIONS [--solutions exercises/solutions] [--out scores.csv]
                              [--timeout 120] [--jobs 1] [--report scores.json] [--executed DIR]
-                             [--kernel python3] [--no-sandbox]
+                             [--kernel python3] [--no-sandbox] [--seed N] [--memory GIB]
 
 Exit codes: 0 success; 1 ``generate`` reported a problem (an error, or with
 ``--check`` a student version that is missing, out of date or modified) or
@@ -28,26 +28,29 @@ from pathlib import Path
 __all__ = ["main", "build_parser"]
 
 
-def _positive_seconds(text: str) -> float:
-    """``--timeout``: a number of seconds > 0 (0 or a negative number would mean no limit by accident)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not value > 0 or value != value or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"the time limit must be a finite number of seconds > 0, got {text}")
-    return value
+def _number(option: str, kind: type, low: float, *, strict: bool, unit: str):
+    """An argparse ``type=`` for ``option``: a finite ``kind`` (int or float) above ``low``, with a clear message."""
+    bound = f"{'>' if strict else '>='} {low:g}"
+    wanted = f"{'a whole number' if kind is int else 'a finite number'}{' of ' + unit if unit else ''} {bound}"
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} must be {wanted}, got {text!r}") from None
+        if not (value > low if strict else value >= low) or value != value or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"{option} must be {wanted}, got {text!r}")
+        return value
+
+    parse.__name__ = option.lstrip("-")
+    return parse
 
 
-def _whole_number(text: str) -> int:
-    """``--jobs``: a whole number >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"--jobs must be at least 1, got {value}")
-    return value
+# 0 or a negative --timeout would mean "no limit" by accident: refused
+_timeout_arg = _number("--timeout", float, 0, strict=True, unit="seconds")
+_jobs_arg = _number("--jobs", int, 1, strict=False, unit="")
+_seed_arg = _number("--seed", int, 0, strict=False, unit="")
+_memory_arg = _number("--memory", float, 0, strict=True, unit="GiB")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -128,19 +131,23 @@ def build_parser() -> argparse.ArgumentParser:
     grd.add_argument("--solutions", default="exercises/solutions",
                      help="folder of the source notebooks, with solutions and hidden checks (default: %(default)s)")
     grd.add_argument("--out", default="scores.csv", help="CSV file to write (default: %(default)s)")
-    grd.add_argument("--timeout", type=_positive_seconds, default=120,
+    grd.add_argument("--timeout", type=_timeout_arg, default=120,
                      help="time limit per cell, in seconds (> 0; rounded up to whole seconds); a cell past it is "
                           "skipped and the checks that need it lose their points (default: %(default)s)")
     grd.add_argument("--no-sandbox", action="store_true",
                      help="run the notebooks without the bubblewrap sandbox (only for notebooks you trust: they "
                           "could then read the solutions and the other submissions, write files and use the network)")
-    grd.add_argument("--jobs", type=_whole_number, default=1,
+    grd.add_argument("--jobs", type=_jobs_arg, default=1,
                      help="notebooks graded at the same time (default: %(default)s)")
     grd.add_argument("--report", default=None,
                      help="JSON report with every check's message (default: the CSV's name with .json)")
     grd.add_argument("--kernel", default="python3", help="Jupyter kernel to use (default: %(default)s)")
     grd.add_argument("--executed", metavar="DIR", default=None,
                      help="also save the executed notebooks as DIR/<student>/<notebook>")
+    grd.add_argument("--seed", type=_seed_arg, default=None,
+                     help="seed of the checks' varying inputs (default: a new one per run, written in the report)")
+    grd.add_argument("--memory", type=_memory_arg, default=6.0, metavar="GIB",
+                     help="memory (address space) each kernel may use, in GiB (default: %(default)s)")
     return parser
 
 
@@ -234,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
             rows = grade_submissions(
                 args.submissions, args.solutions, args.out,
                 timeout=args.timeout, kernel_name=args.kernel, executed=args.executed, report=report,
-                jobs=args.jobs, sandbox=not args.no_sandbox,
+                jobs=args.jobs, sandbox=not args.no_sandbox, seed=args.seed, memory=int(args.memory * 2**30),
             )
         except (FileNotFoundError, SandboxUnavailable) as exc:
             print(f"error: {exc}", file=sys.stderr)

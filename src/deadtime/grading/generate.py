@@ -38,7 +38,7 @@ becomes, in the student version::
   ``# YOUR CODE HERE`` and ``pass`` (same indentation), so the cell is still
   valid Python.
 * Check cells (see :func:`is_check_cell`) must not contain regions: the
-  grader runs the *source's* check cells, solution included.
+  grader executes the source's check cells in its own process.
 * Several regions per cell are allowed; nested, unterminated or unmatched
   markers raise :class:`SolutionMarkerError` naming the notebook, the cell
   (1-based number and id) and the line.  As a guard against leaking
@@ -47,12 +47,20 @@ becomes, in the student version::
 
 Tags (cell metadata ``tags``)
 -----------------------------
-* ``hidden``: a check cell left out of the student version; the grader
-  appends it at the end of the submitted notebook (so it runs after all the
-  student's cells and cannot rely on cells after it).
+* ``hidden``: a check cell left out of the student version and of
+  ``checks/<name>.py``; the grader runs it after all the student's cells.
 * ``solution-only``: left out of the student version (explanations of the
   solution, plots of the reference answer...); never run by the grader.
 * ``nbval-check-output``: removed from the student version.
+
+Visible check cells
+-------------------
+A visible check cell (it defines ``@grading.check("name", points, ...)``
+tests) becomes ``grading.run("name")``, one line per check, so the student
+sees no reference values; its code is written, with the other visible
+checks of the notebook, to ``checks/<name>.py`` next to the student version
+(:func:`visible_checks_text`), where :func:`deadtime.grading.checks.run`
+finds it.  A cell that only calls ``grading.summary()`` stays as it is.
 
 Other changes in the student version: outputs and execution counts are
 cleared (and the ``execution`` timing metadata), cell ids are kept (the
@@ -115,6 +123,8 @@ from typing import Iterable
 
 import nbformat
 
+from .checks import CHECKS_FOLDER
+
 __all__ = [
     "student_copy",
     "SolutionMarkerError",
@@ -127,6 +137,8 @@ __all__ = [
     "content_sha256",
     "is_check_cell",
     "find_checks",
+    "check_cell_for_students",
+    "visible_checks_text",
     "cell_tags",
     "has_solution_markers",
 ]
@@ -376,7 +388,7 @@ def is_check_cell(cell) -> bool:
     return bool(_CHECK_CALL.search(src))
 
 
-def _python_only(src: str) -> str:
+def python_only(src: str) -> str:
     """Blank out IPython-only lines (magics, shell escapes) so that :mod:`ast` can parse the rest."""
     lines = []
     for line in src.split("\n"):
@@ -417,7 +429,7 @@ def find_checks(source: str) -> tuple[list[tuple[str, float]], bool]:
     ([], False)
     """
     try:
-        tree = ast.parse(_python_only(source))
+        tree = ast.parse(python_only(source))
     except SyntaxError:
         return [], False
     found: list[tuple[str, float]] = []
@@ -587,6 +599,92 @@ def has_solution_markers(source: str) -> bool:
     return any(_BEGIN.match(line) or _END.match(line) for line in source.split("\n"))
 
 
+def check_cell_for_students(source: str, where: str = "cell") -> str:
+    r"""The student version of a visible check cell: one ``grading.run("name")`` line per check it defines.
+
+    The checks' code goes to ``checks/<notebook>.py`` (see
+    :func:`visible_checks_text`), so the cell shows no reference values.
+
+    Parameters
+    ----------
+    source : str
+        The check cell's source in the solution notebook.
+    where : str, optional
+        Names the cell in error messages.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    SolutionMarkerError
+        If the cell defines no check with a literal name.
+
+    Examples
+    --------
+    >>> from deadtime.grading.generate import check_cell_for_students
+    >>> print(check_cell_for_students('@grading.check("ex1-zoh", 2)\ndef _(student):\n    pass'))
+    grading.run("ex1-zoh")
+    """
+    names = [name for name, _ in find_checks(source)[0]]
+    if not names:
+        if "grading.summary(" in source or "grading.run(" in source:
+            return source
+        raise SolutionMarkerError(f"{where}: a visible check cell must define its checks with literal names "
+                                  "(@grading.check(\"ex1-name\", points, ...))")
+    return "\n".join(f"grading.run({json.dumps(name)})" for name in names)
+
+
+def visible_checks_text(nb, *, source_name: str = "notebook") -> str:
+    r"""The text of ``checks/<notebook>.py``: the visible check cells of a solution notebook, in order.
+
+    :func:`deadtime.grading.checks.run` executes it in a copy of the
+    student's namespace, so the checks see the notebook's given code
+    (imports, the exercise's plant) as the solution notebook does.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The solution notebook.
+    source_name : str, optional, keyword-only
+        The notebook's name, written in the file's first line.
+
+    Returns
+    -------
+    str
+        Python source, ending with a newline; empty if there are no visible checks.
+
+    Examples
+    --------
+    >>> from nbformat.v4 import new_code_cell, new_notebook
+    >>> from deadtime.grading.generate import visible_checks_text
+    >>> nb = new_notebook(cells=[new_code_cell('@grading.check("ex1", 1)\ndef _(student):\n    pass', id="c1")])
+    >>> print(visible_checks_text(nb, source_name="01_x.ipynb"))  # doctest: +ELLIPSIS
+    # The visible checks of 01_x.ipynb, written by `deadtime-exercises generate`: do not edit.
+    ...
+    # cell c1
+    @grading.check("ex1", 1)
+    def _(student):
+        pass
+    <BLANKLINE>
+    """
+    parts = []
+    for cell in nb.cells:
+        tags = cell_tags(cell)
+        if not is_check_cell(cell) or TAG_HIDDEN in tags or TAG_SOLUTION_ONLY in tags:
+            continue
+        src = cell_source(cell)
+        if not find_checks(src)[0]:
+            continue
+        parts.append(f"# cell {cell.get('id')}\n{src.rstrip()}\n")
+    if not parts:
+        return ""
+    header = (f"# The visible checks of {Path(source_name).name}, written by `deadtime-exercises generate`: "
+              "do not edit.\n# grading.run(\"<name>\") in the notebook runs one of them against your work.\n")
+    return header + "\n\n".join(parts)
+
+
 def _cell_where(source_name: str, index: int, cell) -> str:
     cid = cell.get("id")
     return f"{source_name}, cell {index + 1}" + (f" (id {cid!r})" if cid else "")
@@ -673,7 +771,10 @@ def make_student_notebook(nb, *, source_name: str = "notebook", generated_from: 
                     f"{where}: a check cell (it calls grading.check) cannot contain a solution region; "
                     "put the check in a cell of its own"
                 )
-            new["source"] = strip_solutions(cell_source(cell), where)
+            if is_check_cell(cell):
+                new["source"] = check_cell_for_students(cell_source(cell), where)
+            else:
+                new["source"] = strip_solutions(cell_source(cell), where)
             new["outputs"] = []
             new["execution_count"] = None
         cells.append(new)
@@ -873,6 +974,7 @@ def generate_student_versions(
             text = nbformat.writes(student)
             if not text.endswith("\n"):
                 text += "\n"
+            checks_text = visible_checks_text(source, source_name=src_path.name)
         except Exception as exc:  # noqa: BLE001 - report and go on with the next notebook
             res.status, res.message = "error", (str(exc) or type(exc).__name__)
             continue
@@ -886,6 +988,12 @@ def generate_student_versions(
             except Exception:  # noqa: BLE001 - unreadable counts as modified
                 existing = None
         modified = dst_path.exists() and (existing is None or _is_modified(existing))
+        checks_path = out / CHECKS_FOLDER / f"{name}.py"
+        try:
+            checks_existing = checks_path.read_text(encoding="utf-8") if checks_path.exists() else None
+        except OSError:
+            checks_existing = None
+        checks_stale = checks_existing != (checks_text or None)
 
         if check:
             if not dst_path.exists():
@@ -900,16 +1008,25 @@ def generate_student_versions(
                     new["student_sha256"],
                 ):
                     res.status, res.message = "out-of-date", "the source changed since it was generated"
+                elif checks_stale:
+                    res.status, res.message = "out-of-date", f"{CHECKS_FOLDER}/{name}.py differs from the source's checks"
                 else:
                     res.status = "ok"
             continue
+
+        if checks_stale:                               # the visible checks: always the source's, never edited
+            checks_path.parent.mkdir(parents=True, exist_ok=True)
+            if checks_text:
+                checks_path.write_text(checks_text, encoding="utf-8")
+            else:
+                checks_path.unlink(missing_ok=True)
 
         if modified and not force:
             res.status = "skipped"
             res.message = "modified since it was generated (use --force to overwrite)"
             continue
         if existing_text == text:
-            res.status = "unchanged"
+            res.status = "updated" if checks_stale else "unchanged"
             continue
         dst_path.parent.mkdir(parents=True, exist_ok=True)
         dst_path.write_text(text, encoding="utf-8")

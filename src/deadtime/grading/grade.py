@@ -17,30 +17,30 @@ message, nothing crashes.  The submissions are never modified.
 
 How a notebook is graded
 ------------------------
-1. The *check cells* of the source are the code cells tagged ``hidden`` or
-   calling ``grading.check(`` (:func:`deadtime.grading.generate.is_check_cell`).
-   Every cell of the submission whose id is that of a visible check cell is
-   replaced by the source's version (editing a check cell, e.g. to claim more
-   points, changes nothing); visible check cells whose id is not in the
-   submission are appended; then the hidden cells are appended; then a
-   final cell printing one line ``__DEADTIME_RESULTS__ <json list of
-   CheckResult.to_dict()>``.  A cell ``from deadtime import grading`` is put
-   first, in case the student deleted the import.
-2. The student's folder is copied to a temporary directory, and the notebook
-   executed there (the kernel's working directory) with nbclient:
-   ``allow_errors=True`` (an error in one cell does not stop the others),
-   kernel ``python3``, ``timeout`` seconds per cell, ``MPLBACKEND=Agg``
-   unless set, and the folder holding the ``deadtime`` package prepended to
-   ``PYTHONPATH``.
-3. The results line is parsed.  Points come from the *source*: the exercise
-   names and points of literal ``check("name", points, ...)`` calls in the
-   source's check cells (:func:`deadtime.grading.generate.find_checks`) are
-   authoritative -- a passed check gets the source's points, checks that the
-   student added are ignored, and a check of the source that did not run
-   gets a row with 0 points (``did not run: its cell raised NameError: ...``).
-4. A notebook that cannot be executed at all (unreadable / invalid JSON,
-   kernel death, a cell running longer than ``timeout``, no results line)
-   gets a single ``TOTAL`` row with 0 points and the reason.
+1. The source's *plan* (:func:`load_plan`): its given cells (code without
+   solution regions or checks) and its check cells, visible and hidden, are
+   executed in the grader's own process, which defines the checks.  The
+   solution regions never run there.
+2. The submission's code cells, except its check cells, run in a kernel
+   inside a bubblewrap sandbox (:class:`KernelSession`), in a temporary
+   copy of the student's folder: the system is read-only, the solutions,
+   the submissions and the outputs are hidden, there is no network, every
+   process the notebook starts dies with the grading, and the address space
+   is limited.  A cell past ``--timeout`` (or one that stops the kernel) is
+   skipped and the notebook run again from a fresh copy without it.
+3. Every check runs in the grader's process.  Its test sees the student's
+   work only as *observations*: it asks the kernel for a variable's value,
+   for what a function returns on inputs the test chose (drawn from the
+   run's seed where they vary), or for an expression; the kernel answers
+   with plain data (:mod:`deadtime.grading.observe`), which the test
+   compares with its references.  A hidden check may ask the *solution*
+   notebook, which runs in a kernel of its own, once per run.  The kernel
+   never holds a reference or a comparison, so nothing it does can change a
+   score but its answers.  Library functions a check puts out of reach
+   (``library=``) raise while the student's code runs.
+4. Each check's time limit is enforced from outside the kernel: past it the
+   kernel is killed, the check gets 0 with a message that names the
+   student's cell, the notebook is run again, and grading goes on.
 
 Output
 ------
@@ -60,49 +60,71 @@ Standard output gets a short summary per student::
 and ``wrote scores.csv (6 rows)``; progress lines (``grading alice/01_x.ipynb``)
 go to stderr.
 
-Caveat: checks run in the student's kernel, so a determined student can still
-cheat (e.g. by monkeypatching ``deadtime.grading``); the grader only makes the
-obvious tampering ineffective.  Keep the executed notebooks
-(``--executed DIR``) to look at surprising scores.
+What a submission can still do: compute the right answers (that is the
+exercise), or get a library function past ``library=`` by re-executing the
+library's source; the executed notebooks (``--executed DIR``) show what ran.
 """
 
 from __future__ import annotations
 
+import ast
+import base64
+import contextlib
 import copy
 import csv
-import math
 import dataclasses
+import io
 import json
+import math
 import os
+import pickle
 import shutil
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Iterator
 
 import nbformat
+import numpy as np
 
-from .checks import format_number
+from .checks import (
+    Check,
+    ObservationTimeout,
+    Student,
+    StudentError,
+    collecting,
+    describe_call,
+    evaluate,
+    format_number,
+    seed_for,
+)
 from .generate import (
     TAG_HIDDEN,
     TAG_SOLUTION_ONLY,
     cell_source,
     cell_tags,
-    find_checks,
     has_solution_markers,
     is_check_cell,
+    python_only,
     read_notebook,
 )
+from .observe import decode
 
 __all__ = [
-    "RESULTS_MARKER",
     "CSV_COLUMNS",
     "ScoreRow",
+    "PlannedCheck",
     "GradingPlan",
-    "build_grading_notebook",
+    "load_plan",
+    "student_cells",
+    "KernelSession",
+    "RemoteStudent",
     "find_submissions",
     "grade_notebook",
     "grade_submissions",
+    "close_solution_kernels",
     "write_csv",
     "write_report",
     "not_graded",
@@ -111,19 +133,12 @@ __all__ = [
     "NO_SANDBOX_WARNING",
 ]
 
-RESULTS_MARKER = "__DEADTIME_RESULTS__"
 CSV_COLUMNS = ("student", "notebook", "exercise", "points", "max_points", "passed", "message")
 _MAX_MESSAGE = 500
 _MAX_NOTEBOOK_BYTES = 64 * 2**20
 _MAX_SKIPPED = 3          # cells skipped after a time-out before the whole notebook gets 0
-
-_SETUP_SOURCE = "from deadtime import grading"
-_RESULTS_SOURCE = (
-    "import json as _deadtime_json\n"
-    "import deadtime.grading.checks as _deadtime_checks\n"
-    f"print({RESULTS_MARKER!r} + ' ' + _deadtime_json.dumps("
-    "[_r.to_dict() for _r in _deadtime_checks.results()]))"
-)
+#: The guard module's text, run inside every observation cell (see deadtime.grading.guard).
+GUARD_SOURCE = (Path(__file__).with_name("guard.py")).read_text(encoding="utf-8")
 
 
 @dataclasses.dataclass
@@ -191,168 +206,199 @@ class ScoreRow:
 
 
 @dataclasses.dataclass
-class GradingPlan:
-    """What the source says about its checks (from :func:`build_grading_notebook`).
-
-    ``expected`` maps exercise name -> points (source order); ``complete`` is
-    False if some check call could not be read statically (then results for
-    other names are accepted too); ``cell_of`` maps exercise name -> id of
-    the cell (in the grading notebook) that runs it.
+class PlannedCheck:
+    """One check of a source notebook, as the grader will run it.
 
     Parameters
     ----------
-    expected : dict of str to int or float
-        Exercise name -> points, in the order of the source.  These points
-        are authoritative, whatever the executed notebook reports.
-    complete : bool
-        False if some ``check(...)`` call of the source could not be read
-        statically; results for names not in ``expected`` are then accepted
-        with their reported points, otherwise they are ignored.
-    cell_of : dict of str to str
-        Exercise name -> id of the cell of the grading notebook that runs the
-        check (to report the error of a check that did not run).
+    check : Check
+        The check (name, points, test, time limit, hint, library).
+    hidden : bool
+        True for a check of a cell tagged ``hidden`` (not in the student version).
+    cell_id : str
+        The id of the source cell that defines it.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import Check
+    >>> from deadtime.grading.grade import PlannedCheck
+    >>> PlannedCheck(Check("ex1", 2, lambda student: None), False, "check-ex1").check.points
+    2
+    """
+
+    check: Check
+    hidden: bool
+    cell_id: str
+
+
+@dataclasses.dataclass
+class GradingPlan:
+    """What the grader knows of a source notebook before it runs any submission.
+
+    Built by :func:`load_plan`, which executes the source's *given* cells
+    (code cells without solution regions and without checks: imports, the
+    plant of the exercise...) and its check cells, visible and hidden, in the
+    grader's own process, with :func:`deadtime.grading.checks.collecting`.
+    The solution regions are never executed there.
+
+    Parameters
+    ----------
+    checks : list of PlannedCheck
+        In the order of the source.
+    check_cells : set of str
+        Ids of the source's check cells (the student's copies of them are not
+        executed: the grader runs the checks itself).
+    namespace : dict
+        The namespace the checks were defined in (the given code's names).
 
     Attributes
     ----------
     max_points : int or float
-        The sum of ``expected``'s points.
+        Sum of the checks' points.
+    expected : dict of str to int or float
+        Check name -> points, in order.
 
     Examples
     --------
-    >>> from deadtime.grading.grade import GradingPlan
-    >>> plan = GradingPlan({"ex1": 2, "ex2": 0.5}, True, {"ex1": "c3", "ex2": "c5"})
-    >>> plan.max_points
-    2.5
+    >>> from deadtime.grading.checks import Check
+    >>> from deadtime.grading.grade import GradingPlan, PlannedCheck
+    >>> plan = GradingPlan([PlannedCheck(Check("ex1", 2, lambda: None), False, "c3"),
+    ...                     PlannedCheck(Check("ex1-general", 0.5, lambda: None), True, "c4")], {"c3", "c4"}, {})
+    >>> plan.max_points, plan.expected
+    (2.5, {'ex1': 2, 'ex1-general': 0.5})
     """
 
-    expected: dict[str, float]
-    complete: bool
-    cell_of: dict[str, str]
+    checks: list
+    check_cells: set
+    namespace: dict
 
     @property
     def max_points(self) -> float:
-        """Points available in the notebook: the sum of ``expected``'s points."""
-        return sum(self.expected.values())
+        """Points available in the notebook: the sum of the checks' points."""
+        return sum(p.check.points for p in self.checks)
+
+    @property
+    def expected(self) -> dict:
+        """Check name -> points, in the source's order."""
+        return {p.check.exercise: p.check.points for p in self.checks}
 
 
-def _code_cell(source: str, cell_id: str):
-    cell = nbformat.v4.new_code_cell(source)
-    cell["id"] = cell_id
-    return cell
+_PLANS: dict = {}
 
 
-def _fresh_copy(cell):
-    new = copy.deepcopy(cell)
-    new["outputs"] = []
-    new["execution_count"] = None
-    new.setdefault("metadata", nbformat.NotebookNode()).pop("execution", None)
-    return new
+def load_plan(source_path: str | os.PathLike) -> GradingPlan:
+    """Read a source notebook and define its checks in this process (cached per file and modification time).
+
+    Parameters
+    ----------
+    source_path : str or os.PathLike
+        The solution notebook.
+
+    Returns
+    -------
+    GradingPlan
+
+    Raises
+    ------
+    ValueError
+        If a check cell holds a solution region, a check name appears
+        twice, or a given or check cell raises (the message names the cell).
+    OSError
+        If the file cannot be read.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import nbformat
+    >>> from nbformat.v4 import new_code_cell, new_notebook
+    >>> from deadtime.grading.grade import load_plan
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = os.path.join(tmp.name, "01_gain.ipynb")
+    >>> nbformat.write(new_notebook(cells=[
+    ...     new_code_cell("from deadtime import grading\\nK_TRUE = 2.0"),
+    ...     new_code_cell("### BEGIN SOLUTION\\nK = 2.0\\n### END SOLUTION"),
+    ...     new_code_cell("@grading.check('ex1-gain', 2)\\ndef _(student):\\n"
+    ...                   "    grading.expect_close(student.value('K'), K_TRUE, name='K')"),
+    ... ]), path)
+    >>> plan = load_plan(path)
+    >>> plan.expected
+    {'ex1-gain': 2}
+    >>> tmp.cleanup()
+    """
+    path = Path(source_path).resolve()
+    key = (str(path), path.stat().st_mtime_ns)
+    if key in _PLANS:
+        return _PLANS[key]
+    source = read_notebook(path)
+    namespace: dict = {"__name__": f"deadtime_checks_{path.stem}"}
+    planned: list[PlannedCheck] = []
+    check_cells: set = set()
+    seen: set = set()
+    sink = io.StringIO()
+    for index, cell in enumerate(source.cells):
+        if cell.get("cell_type") != "code" or TAG_SOLUTION_ONLY in cell_tags(cell):
+            continue
+        src = cell_source(cell)
+        where = f"cell {index + 1} (id {cell.get('id')!r}) of {path.name}"
+        is_check = is_check_cell(cell)
+        if has_solution_markers(src):
+            if is_check:
+                raise ValueError(f"{where} is a check cell with a solution region")
+            continue                                   # the solutions never run in the grader's process
+        if is_check:
+            check_cells.add(cell.get("id"))
+        try:
+            with collecting() as found, contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+                exec(compile(python_only(src), f"<{path.name} {where}>", "exec"), namespace)  # noqa: S102
+        except Exception as exc:  # noqa: BLE001
+            raise ValueError(f"{where} raised {type(exc).__name__}: {exc}") from None
+        for spec in found:
+            if spec.exercise in seen:
+                raise ValueError(f"{where} defines the check {spec.exercise!r} a second time")
+            seen.add(spec.exercise)
+            planned.append(PlannedCheck(spec, TAG_HIDDEN in cell_tags(cell), cell.get("id")))
+    plan = GradingPlan(planned, check_cells, namespace)
+    _PLANS[key] = plan
+    return plan
 
 
-def build_grading_notebook(submission, source) -> tuple[nbformat.NotebookNode, GradingPlan]:
-    r"""Return the notebook to execute for ``submission`` (not modified) and the :class:`GradingPlan`.
+def student_cells(submission, plan: GradingPlan) -> list:
+    """The submission's code cells that the grader executes: everything but the check cells.
 
-    Raises ValueError if a check cell of the source contains a solution region.
-
-    The grading notebook is the submission with its outputs cleared, a first
-    cell ``from deadtime import grading``, every visible check cell replaced
-    by the source's version (matched by cell id; those the student deleted
-    are appended), the hidden check cells appended, and a last cell printing
-    ``__DEADTIME_RESULTS__ <json>``.  Cells tagged ``solution-only`` are
-    never used.
+    The student version's check cells (``grading.run("...")``) and anything
+    the student put in their place are not executed: the grader runs the
+    checks itself, from the source.  Outputs are cleared.
 
     Parameters
     ----------
     submission : nbformat.NotebookNode
         The student's notebook.
-    source : nbformat.NotebookNode
-        The solution notebook it was generated from (read with
-        :func:`deadtime.grading.generate.read_notebook`, so the cell ids
-        agree).
+    plan : GradingPlan
+        The source's plan (its check cell ids).
 
     Returns
     -------
-    notebook : nbformat.NotebookNode
-        The notebook to execute.
-    plan : GradingPlan
-        The source's exercise names and points.
-
-    Raises
-    ------
-    ValueError
-        If a check cell of the source contains a solution region.
+    list of nbformat.NotebookNode
+        Fresh code cells, in order.
 
     Examples
     --------
     >>> from nbformat.v4 import new_code_cell, new_notebook
-    >>> from deadtime.grading.generate import make_student_notebook
-    >>> from deadtime.grading.grade import build_grading_notebook
-    >>> source = new_notebook(cells=[
-    ...     new_code_cell("### BEGIN SOLUTION\nK = 2.0\n### END SOLUTION\n### STUB: K = None", id="answer"),
-    ...     new_code_cell('grading.check("ex1", 2, test=lambda: grading.expect_close(K, 2.0))', id="check"),
-    ...     new_code_cell('grading.check("ex1-hidden", 1, test=lambda: None)', id="hidden",
-    ...                   metadata={"tags": ["hidden"]}),
-    ... ])
-    >>> submission = make_student_notebook(source)
-    >>> submission.cells[1].source = 'grading.check("ex1", 100, test=lambda: None)'   # tampering
-    >>> nb, plan = build_grading_notebook(submission, source)
-    >>> [cell.id for cell in nb.cells]
-    ['deadtime-grader-setup', 'answer', 'check', 'hidden', 'deadtime-grader-results']
-    >>> nb.cells[2].source == source.cells[1].source        # the source's check is back
-    True
-    >>> plan.expected, plan.complete, plan.max_points
-    ({'ex1': 2, 'ex1-hidden': 1}, True, 3)
+    >>> from deadtime.grading.grade import GradingPlan, student_cells
+    >>> nb = new_notebook(cells=[new_code_cell("K = 2.0", id="answer"),
+    ...                          new_code_cell('grading.run("ex1-gain")', id="check")])
+    >>> [c.source for c in student_cells(nb, GradingPlan([], {"check"}, {}))]
+    ['K = 2.0']
     """
-    nb = copy.deepcopy(submission)
-    for cell in nb.cells:
-        if cell.get("cell_type") == "code":
-            cell["outputs"] = []
-            cell["execution_count"] = None
-    used_ids = {c.get("id") for c in nb.cells}
-
-    def unique_id(wanted: str) -> str:
-        cid, n = wanted, 1
-        while cid in used_ids:
-            n += 1
-            cid = f"{wanted}-grader{n}"
-        used_ids.add(cid)
-        return cid
-
-    expected: dict[str, float] = {}
-    cell_of: dict[str, str] = {}
-    complete = True
-    appended_visible, appended_hidden = [], []
-    for index, cell in enumerate(source.cells):
-        if TAG_SOLUTION_ONLY in cell_tags(cell) or not is_check_cell(cell):
+    cells = []
+    for cell in submission.cells:
+        if cell.get("cell_type") != "code" or cell.get("id") in plan.check_cells:
             continue
-        src = cell_source(cell)
-        if has_solution_markers(src):
-            raise ValueError(
-                f"cell {index + 1} (id {cell.get('id')!r}) of the source is a check cell with a solution region"
-            )
-        found, ok = find_checks(src)
-        complete = complete and ok
-        hidden = TAG_HIDDEN in cell_tags(cell)
-        cid = cell.get("id")
-        if not hidden and cid and any(c.get("id") == cid for c in nb.cells):
-            for i, sub_cell in enumerate(nb.cells):
-                if sub_cell.get("id") == cid:
-                    nb.cells[i] = _fresh_copy(cell)
-            graded_id = cid
-        else:
-            new = _fresh_copy(cell)
-            new["id"] = unique_id(cid or f"deadtime-check-{index}")
-            (appended_hidden if hidden else appended_visible).append(new)
-            graded_id = new["id"]
-        for exercise, points in found:
-            expected.setdefault(exercise, points)
-            cell_of.setdefault(exercise, graded_id)
-
-    nb.cells.insert(0, _code_cell(_SETUP_SOURCE, unique_id("deadtime-grader-setup")))
-    nb.cells.extend(appended_visible)
-    nb.cells.extend(appended_hidden)
-    nb.cells.append(_code_cell(_RESULTS_SOURCE, unique_id("deadtime-grader-results")))
-    return nb, GradingPlan(expected, complete, cell_of)
+        new = nbformat.v4.new_code_cell(cell_source(cell))
+        if cell.get("id"):
+            new["id"] = cell["id"]
+        cells.append(new)
+    return cells
 
 
 # --------------------------------------------------------------------------
@@ -445,21 +491,67 @@ def _sandbox_args(tmp: Path, workdir: Path, hide: list[Path]) -> list[str]:
     return args
 
 
-def _sandboxed_kernel_manager(kernel_name: str, tmp: Path, workdir: Path, hide: list[Path]):
-    """A jupyter_client KernelManager whose kernel starts inside bwrap and talks over IPC sockets in ``tmp``."""
+#: Address space (bytes) a graded kernel may use; more raises MemoryError inside it.
+DEFAULT_MEMORY = 6 * 2**30
+#: Output (characters) kept per executed cell; the rest is dropped, so a flood cannot fill the grader's memory.
+MAX_CELL_OUTPUT = 2 * 2**20
+#: Restarts of a student's kernel (after a time-out or a crash) before the remaining checks get 0.
+MAX_RESTARTS = 6
+OBSERVATION_MIME = "application/vnd.deadtime.observation+json"
+
+_LIMIT_MEMORY = ("import os, resource, sys; n = int(sys.argv[1]); "
+                 "resource.setrlimit(resource.RLIMIT_AS, (n, n)); os.execvp(sys.argv[2], sys.argv[2:])")
+
+
+def _kernel_manager(kernel_name: str, tmp: Path, workdir: Path, hide: list[Path], sandbox: bool, memory: int | None):
+    """A jupyter_client kernel manager whose kernel runs with a memory limit, inside bwrap if ``sandbox``.
+
+    The kernel talks to the grader over IPC sockets in ``tmp``.
+    """
     from jupyter_client.manager import AsyncKernelManager   # nbclient's own kind: its cell timeouts need it
 
-    bwrap = _SANDBOX_PROBE[0]
-    args = _sandbox_args(tmp, workdir, hide)
+    prefix: list[str] = []
+    if sandbox:
+        prefix = [_SANDBOX_PROBE[0], *_sandbox_args(tmp, workdir, hide), "--"]
+    if memory:
+        prefix += [sys.executable, "-c", _LIMIT_MEMORY, str(int(memory))]
 
-    class SandboxedKernelManager(AsyncKernelManager):
+    class GradedKernelManager(AsyncKernelManager):
         def format_kernel_cmd(self, extra_arguments=None):
-            return [bwrap, *args, "--", *super().format_kernel_cmd(extra_arguments)]
+            return [*prefix, *super().format_kernel_cmd(extra_arguments)]
 
     (tmp / "home").mkdir(exist_ok=True)
-    km = SandboxedKernelManager(kernel_name=kernel_name, transport="ipc", ip=str(tmp / "kernel"))
+    km = GradedKernelManager(kernel_name=kernel_name, transport="ipc", ip=str(tmp / "kernel"))
     km.connection_file = str(tmp / "kernel.json")
     return km
+
+
+def _capped_client_class():
+    from nbclient import NotebookClient
+
+    class CappedClient(NotebookClient):
+        """nbclient's client, keeping at most MAX_CELL_OUTPUT characters of output per cell."""
+
+        kept: dict = {}
+
+        def output(self, outs, msg, display_id, cell_index):
+            content = msg.get("content", {})
+            data = content.get("data", {}) if isinstance(content.get("data"), dict) else {}
+            if OBSERVATION_MIME in data:                 # the grader's own answer channel: always kept
+                return super().output(outs, msg, display_id, cell_index)
+            size = len(str(content.get("text", ""))) + sum(len(str(v)) for v in data.values())
+            used = self.kept.get(cell_index, 0)
+            self.kept[cell_index] = used + size
+            if used + size > MAX_CELL_OUTPUT:
+                if used <= MAX_CELL_OUTPUT:
+                    outs.append(nbformat.v4.new_output(
+                        "stream", name="stderr",
+                        text=f"[the grader dropped this cell's output beyond {MAX_CELL_OUTPUT // 2**20} MiB]\n"))
+                    self.kept[cell_index] = MAX_CELL_OUTPUT + 1
+                return None
+            return super().output(outs, msg, display_id, cell_index)
+
+    return CappedClient
 
 
 def _first_line(cell) -> str:
@@ -467,6 +559,382 @@ def _first_line(cell) -> str:
         if line.strip():
             return line.strip()[:60]
     return ""
+
+
+def _defined_names(source: str) -> set:
+    try:
+        tree = ast.parse(python_only(source))
+    except SyntaxError:
+        return set()
+    names = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            names.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign, ast.AugAssign)):
+            targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+            for t in targets:
+                for sub in ast.walk(t):
+                    if isinstance(sub, ast.Name):
+                        names.add(sub.id)
+    return names
+
+
+_OBSERVE_TEMPLATE = '''\
+def __deadtime_observe():
+    import base64, json, pickle
+    from IPython.display import display
+    from deadtime.grading.observe import encode
+    kind, target, args, kwargs, library = pickle.loads(base64.b64decode({request!r}))
+    guard = {{"__name__": "deadtime_guard"}}
+    exec({guard!r}, guard)
+    space = globals()
+    try:
+        if kind in ("value", "call") and target not in space:
+            out = {{"missing": target}}
+        else:
+            with guard["out_of_reach"](library if kind != "value" else ()):
+                if kind == "value":
+                    value = space[target]
+                elif kind == "call":
+                    value = space[target](*args, **kwargs)
+                else:
+                    value = eval(target, space)
+                out = {{"ok": encode(value)}}
+    except BaseException as exc:
+        text = str(exc).strip()
+        out = {{"raised": type(exc).__name__, "text": text.splitlines()[0][:300] if text else ""}}
+    display({{{mime!r}: json.dumps(out)}}, raw=True)
+__deadtime_observe()
+del __deadtime_observe
+'''
+
+
+class KernelSession:
+    """A notebook's code cells executed in a (sandboxed) kernel that stays up to answer observations.
+
+    :meth:`start` copies the student's folder to a temporary directory and
+    executes the cells there, one by one, each within ``timeout`` seconds.
+    A cell that runs past the limit, or that kills the kernel, is replaced by
+    a ``raise`` and everything starts again from a fresh copy (up to three
+    such cells; then the notebook cannot be graded).  :meth:`observe` runs
+    one grader-written cell that evaluates what a check asks for; past the
+    check's time limit (or if the kernel dies) the kernel is killed and the
+    session restarted from scratch, so the next check finds the student's
+    work as it was.
+
+    Parameters
+    ----------
+    cells : list of nbformat.NotebookNode
+        The code cells to execute, in order.
+    path : pathlib.Path
+        The notebook file (its folder is the kernel's working directory).
+    base_dir : pathlib.Path or None
+        The folder copied to the temporary directory (None: the notebook only).
+    timeout : float or None
+        Limit per cell, in seconds.
+    kernel_name : str
+        Jupyter kernel.
+    sandbox : bool
+        Run the kernel in bubblewrap.
+    hide : list of pathlib.Path
+        Paths the sandbox shows empty.
+    memory : int or None
+        Address-space limit of the kernel, in bytes.
+
+    Examples
+    --------
+    Sessions start Jupyter kernels, so this example is not run as a test:
+
+    >>> s = KernelSession(cells, Path("alice/01.ipynb"), Path("alice"), 60, "python3", True, [], None)  # doctest: +SKIP
+    >>> s.start()                                   # doctest: +SKIP
+    >>> s.observe("call", "double", (1.5,), {}, (), 10)   # doctest: +SKIP
+    3.0
+    >>> s.close()                                   # doctest: +SKIP
+    """
+
+    def __init__(self, cells, path, base_dir, timeout, kernel_name, sandbox, hide, memory) -> None:
+        self.cells = [copy.deepcopy(c) for c in cells]
+        self.path, self.base_dir = Path(path), (Path(base_dir) if base_dir is not None else None)
+        self.timeout, self.kernel_name, self.sandbox = timeout, kernel_name, sandbox
+        self.hide, self.memory = list(hide), memory
+        self.skipped: list[int] = []
+        self.restarts = 0
+        self.observations: list = []            # the grader's cells, kept for --executed
+        self.executed = None                    # the cells as last executed
+        self._stack: contextlib.ExitStack | None = None
+        self._client = None
+        self._km = None
+        self.dead_reason: str | None = None
+
+    # -- life cycle ------------------------------------------------------
+    def _open(self) -> None:
+        from jupyter_core.utils import run_sync
+
+        stack = contextlib.ExitStack()
+        tmp = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="deadtime-grade-")))
+        work = tmp / "work"
+        if self.base_dir is not None:
+            shutil.copytree(self.base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+            workdir = work / self.path.parent.relative_to(self.base_dir)
+        else:
+            work.mkdir()
+            workdir = work
+        km = _kernel_manager(self.kernel_name, tmp, workdir, self.hide, self.sandbox, self.memory)
+        stack.callback(_stop, km)
+        client = _capped_client_class()(
+            nbformat.v4.new_notebook(), km=km, timeout=None, kernel_name=self.kernel_name, allow_errors=True,
+            record_timing=False, startup_timeout=120, resources={"metadata": {"path": str(workdir)}})
+        client.kept = {}
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}   # the kernel's own start-up chatter
+        stack.enter_context(client.setup_kernel(env=_kernel_env(), cwd=str(workdir), **quiet))
+        self._stack, self._client, self._km = stack, client, km
+        run_sync(km.is_alive)()
+
+    def close(self) -> None:
+        """Stop the kernel (and every process it started) and remove the temporary copy."""
+        stack, self._stack, self._client, self._km = self._stack, None, None, None
+        if stack is not None:
+            try:
+                stack.close()
+            except Exception:  # noqa: BLE001 - the kernel may be gone already
+                pass
+
+    def _set_timeout(self, seconds: float | None) -> None:
+        self._client.timeout = None if seconds is None else max(1, math.ceil(seconds))   # nbclient: whole seconds
+
+    def _run_cells(self) -> tuple[str | None, int | None]:
+        from nbclient.exceptions import CellTimeoutError, DeadKernelError
+
+        self.executed = [copy.deepcopy(c) for c in self.cells]
+        self._client.nb.cells = self.executed             # nbclient looks cells up by index in its notebook
+        for i, cell in enumerate(self.executed):
+            if i in self.skipped:
+                cell["source"] = ("raise TimeoutError('this cell ran past the time limit or stopped the kernel; "
+                                  "the grader skipped it')")
+            self._set_timeout(self.timeout)
+            try:
+                self._client.execute_cell(cell, i)
+            except CellTimeoutError:
+                return (f"timed out: a cell ran longer than the {format_number(self.timeout)} s limit "
+                        f"(the cell starting with {_first_line(cell)!r})"), i
+            except DeadKernelError:
+                return (f"the kernel died in the cell starting with {_first_line(cell)!r} (it ended the Python "
+                        "process, or ran out of memory)"), i
+            except Exception as exc:  # noqa: BLE001 - one broken notebook must not stop the grading
+                return f"could not execute the notebook: {type(exc).__name__}: {exc}", None
+        return None, None
+
+    def start(self) -> str | None:
+        """Execute the cells; return None, or why the notebook cannot be graded at all.
+
+        Returns
+        -------
+        str or None
+        """
+        while True:
+            try:
+                self._open()
+            except Exception as exc:  # noqa: BLE001
+                self.close()
+                return f"could not start a kernel: {type(exc).__name__}: {exc}"
+            reason, cell = self._run_cells()
+            if reason is None:
+                return None
+            self.close()
+            if cell is None or cell in self.skipped or len(self.skipped) >= _MAX_SKIPPED:
+                return reason
+            self.skipped.append(cell)
+
+    def restart(self) -> None:
+        """Kill the kernel and start again from a fresh copy (the known skipped cells stay skipped)."""
+        self.close()
+        self.restarts += 1
+        if self.restarts > MAX_RESTARTS:
+            self.dead_reason = f"the kernel was restarted {MAX_RESTARTS} times; the remaining checks were not run"
+            return
+        reason = self.start()
+        if reason:
+            self.dead_reason = f"after a restart the notebook could not run again: {reason}"
+
+    # -- observations ----------------------------------------------------
+    def where(self, target: str) -> str:
+        """The student's cell that defines the names of ``target`` (for messages), or ``""``.
+
+        Parameters
+        ----------
+        target : str
+            A name, or an expression whose names are looked up.
+
+        Returns
+        -------
+        str
+            ``"your cell starting with 'def f(x):'"`` for the last cell that defines one of them.
+        """
+        try:
+            names = {n.id for n in ast.walk(ast.parse(target, mode="eval")) if isinstance(n, ast.Name)}
+        except SyntaxError:
+            names = {target}
+        found = ""
+        for i, cell in enumerate(self.cells):
+            if names & _defined_names(cell_source(cell)):
+                found = f"your cell starting with {_first_line(cell)!r}"
+        return found
+
+    def observe(self, kind: str, target: str, args: tuple, kwargs: dict, library: tuple, seconds: float | None):
+        """Evaluate one observation in the kernel and return the decoded value.
+
+        Parameters
+        ----------
+        kind : {"value", "call", "eval"}
+            See :meth:`deadtime.grading.checks.Student.observe`.
+        target : str
+            A name, or an expression written by the check.
+        args : tuple
+            Arguments of a call (pickled by the grader, unpickled in the kernel).
+        kwargs : dict
+            Keyword arguments of a call.
+        library : tuple of str
+            Library functions out of reach during the call.
+        seconds : float or None
+            Time limit.
+
+        Returns
+        -------
+        object
+
+        Raises
+        ------
+        StudentError
+            The student's code raised, a name is missing, or the kernel died.
+        ObservationTimeout
+            Past ``seconds``; the session was restarted.
+        """
+        from nbclient.exceptions import CellTimeoutError, DeadKernelError
+
+        what = describe_call(target, args, kwargs) if kind == "call" else target
+        if self.dead_reason or self._client is None:
+            raise StudentError(what, "NotRun", self.dead_reason or "the notebook is not running")
+        request = base64.b64encode(pickle.dumps((kind, target, tuple(args), dict(kwargs), tuple(library)))).decode()
+        cell = nbformat.v4.new_code_cell(_OBSERVE_TEMPLATE.format(request=request, guard=GUARD_SOURCE,
+                                                                  mime=OBSERVATION_MIME))
+        self.observations.append(cell)
+        self._client.nb.cells.append(cell)
+        self._set_timeout(seconds)
+        try:
+            self._client.execute_cell(cell, len(self._client.nb.cells) - 1)
+        except CellTimeoutError:
+            self.restart()
+            raise ObservationTimeout(what, seconds, self.where(target)) from None
+        except DeadKernelError:
+            self.restart()
+            raise StudentError(what, "KernelDied", "the kernel died while running it (did the code end the "
+                                                   "Python process, or use up the memory?)") from None
+        answers = [o["data"][OBSERVATION_MIME] for o in cell.get("outputs", [])
+                   if o.get("output_type") == "display_data" and OBSERVATION_MIME in o.get("data", {})]
+        if len(answers) != 1:
+            raise StudentError(what, "ObservationError",
+                               f"the grader got {len(answers)} answers instead of one (was the display or the "
+                               "output machinery changed?)")
+        try:
+            data = json.loads(answers[0]) if isinstance(answers[0], str) else answers[0]
+            if not isinstance(data, dict):
+                raise ValueError("not a dict")
+            if "ok" in data:
+                return decode(data["ok"])
+            if "missing" in data:
+                raise StudentError(target, "")
+            return_type, text = str(data.get("raised", "Exception"))[:80], str(data.get("text", ""))[:300]
+        except (ValueError, TypeError) as exc:
+            raise StudentError(what, "ObservationError", f"the answer could not be read ({exc})") from None
+        raise StudentError(what, return_type, text)
+
+
+class RemoteStudent(Student):
+    """A :class:`~deadtime.grading.checks.Student` whose observations run in a :class:`KernelSession`.
+
+    The check's time limit counts the time spent in the kernel: each
+    observation gets what is left of it.
+
+    Parameters
+    ----------
+    session : KernelSession
+        The student's (or the solution's) running notebook.
+    library : sequence of str
+        Library functions out of reach while the student's code runs.
+    seconds : float or None
+        The check's time limit.
+    memo : dict, optional
+        Cache of observations (the solution's answers are the same for every
+        student of a run).
+
+    Examples
+    --------
+    >>> issubclass(RemoteStudent, Student)
+    True
+    """
+
+    def __init__(self, session: KernelSession, library=(), seconds: float | None = None, memo: dict | None = None):
+        self.session, self.library, self.memo = session, tuple(library), memo
+        self.limit = self.left = seconds
+
+    def observe(self, kind: str, target: str, args: tuple = (), kwargs: dict | None = None):
+        """Observe ``target`` in the kernel (see :meth:`deadtime.grading.checks.Student.observe`).
+
+        Parameters
+        ----------
+        kind : {"value", "call", "eval"}
+            What to observe.
+        target : str
+            A name or an expression.
+        args : tuple, optional
+            Arguments of a call.
+        kwargs : dict, optional
+            Keyword arguments of a call.
+
+        Returns
+        -------
+        object
+        """
+        kwargs = dict(kwargs or {})
+        key = None
+        if self.memo is not None:
+            key = pickle.dumps((kind, target, tuple(args), kwargs))
+            if key in self.memo:
+                ok, value = self.memo[key]
+                if ok:
+                    return copy.deepcopy(value)
+                raise value
+        what = describe_call(target, args, kwargs) if kind == "call" else target
+        if self.left is not None and self.left <= 0:
+            raise ObservationTimeout(what, self.limit, self.session.where(target))
+        start = time.monotonic()
+        try:
+            value = self.session.observe(kind, target, args, kwargs, self.library, self.left)
+        except StudentError as exc:
+            if key is not None:
+                self.memo[key] = (False, exc)
+            raise
+        finally:
+            if self.left is not None:
+                self.left -= time.monotonic() - start
+        if key is not None:
+            self.memo[key] = (True, copy.deepcopy(value))
+        return value
+
+
+def _stop(km) -> None:
+    """Stop a kernel we started ourselves (nbclient leaves a kernel it was given running).
+
+    Killing the sandbox's bwrap process takes its PID namespace down with it: every process the
+    notebook started dies here, detached or not.
+    """
+    from jupyter_core.utils import run_sync
+
+    try:
+        if run_sync(km.is_alive)():
+            run_sync(km.shutdown_kernel)(now=True)      # also removes its connection file and sockets
+    except Exception:  # noqa: BLE001 - the kernel may already be gone
+        pass
 
 
 def _read_submission(path: Path, base_dir: Path | None):
@@ -512,132 +980,45 @@ def _links_out(path: Path, base_dir: Path) -> bool:
     return base_dir.is_symlink()
 
 
-def _execute(nb, workdir: Path, timeout: float | None, kernel_name: str, km=None) -> tuple[str | None, int | None]:
-    """Execute ``nb`` in place (in the kernel of ``km`` if given).
-
-    Returns ``(reason, cell)``: ``reason`` is None, or why the notebook could not be executed; ``cell`` is
-    the index of the cell that ran past the time limit, if that was the reason.
-    """
-    from nbclient import NotebookClient
-    from nbclient.exceptions import CellTimeoutError, DeadKernelError
-
-    client = NotebookClient(
-        nb,
-        km=km,
-        timeout=None if timeout is None else max(1, math.ceil(timeout)),     # nbclient counts whole seconds
-        kernel_name=kernel_name,
-        allow_errors=True,
-        record_timing=False,
-        startup_timeout=120,
-        resources={"metadata": {"path": str(workdir)}},
-    )
-    try:
-        client.execute(env=_kernel_env())
-    except CellTimeoutError:
-        started = [i for i, c in enumerate(nb.cells) if c.get("cell_type") == "code" and c.get("execution_count")]
-        which = f" (the cell starting with {_first_line(nb.cells[started[-1]])!r})" if started else ""
-        return (f"timed out: a cell ran longer than the {format_number(timeout)} s limit{which}",
-                started[-1] if started else None)
-    except DeadKernelError:
-        return "the kernel died (out of memory, or the notebook ended the Python process?)", None
-    except Exception as exc:  # noqa: BLE001 - one broken notebook must not stop the grading
-        return f"could not execute the notebook: {type(exc).__name__}: {exc}", None
-    finally:
-        if km is not None:
-            _stop(km)
-    return None, None
-
-
-def _stop(km) -> None:
-    """Stop a kernel we started ourselves (nbclient leaves a kernel it was given running).
-
-    Killing the sandbox's bwrap process takes its PID namespace down with it: every process the
-    notebook started dies here, detached or not.
-    """
-    from jupyter_core.utils import run_sync
-
-    try:
-        if run_sync(km.is_alive)():
-            run_sync(km.shutdown_kernel)(now=True)      # also removes its connection file and sockets
-    except Exception:  # noqa: BLE001 - the kernel may already be gone
-        pass
-
-
-def _parse_results(nb) -> list[dict] | None:
-    last = nb.cells[-1]
-    text = "".join(
-        o.get("text", "") for o in last.get("outputs", []) if o.get("output_type") == "stream" and o.get("name") == "stdout"
-    )
-    for line in reversed(text.splitlines()):
-        if line.startswith(RESULTS_MARKER + " "):
-            try:
-                data = json.loads(line[len(RESULTS_MARKER) + 1 :])
-            except ValueError:
-                return None
-            return data if isinstance(data, list) else None
-    return None
-
-
-def _cell_error(nb, cell_id: str | None) -> str | None:
-    for cell in nb.cells:
-        if cell.get("id") == cell_id:
-            for out in cell.get("outputs", []):
-                if out.get("output_type") == "error":
-                    return f"{out.get('ename', 'Error')}: {out.get('evalue', '')}".rstrip(": ")
-    return None
-
-
 def _short(msg: str) -> str:
     msg = " ".join(str(msg).split())
     return msg if len(msg) <= _MAX_MESSAGE else msg[: _MAX_MESSAGE - 3] + "..."
 
 
-def _rows_from_results(student, notebook, results, plan: GradingPlan, executed) -> list[ScoreRow]:
-    rows: dict[str, ScoreRow] = {}
-    ignored = []
-    for r in results:
-        try:
-            exercise = str(r["exercise"])
-            passed = r.get("passed") is True
-            claimed = float(r.get("max_points", 0))
-            message = str(r.get("message", ""))
-        except (TypeError, ValueError, KeyError, AttributeError):
-            continue
-        if exercise in plan.expected:
-            max_points = plan.expected[exercise]
-        elif plan.complete:
-            ignored.append(exercise)
-            continue
-        else:
-            max_points = claimed
-        rows[exercise] = ScoreRow(
-            student, notebook, exercise, max_points if passed else 0, max_points, passed, _short(message)
-        )
-    ordered = []
-    for exercise, max_points in plan.expected.items():
-        if exercise in rows:
-            ordered.append(rows.pop(exercise))
-        else:
-            err = _cell_error(executed, plan.cell_of.get(exercise))
-            msg = f"did not run: its cell raised {err}" if err else "did not run"
-            ordered.append(ScoreRow(student, notebook, exercise, 0, max_points, False, _short(msg)))
-    ordered.extend(rows.values())
-    n_passed = sum(r.passed for r in ordered)
-    total_msg = f"{n_passed} of {len(ordered)} checks passed"
-    if ignored:
-        total_msg += "; ignored checks that are not in the source: " + ", ".join(sorted(set(ignored)))
-    ordered.append(
-        ScoreRow(
-            student,
-            notebook,
-            "TOTAL",
-            sum(r.points for r in ordered),
-            sum(r.max_points for r in ordered),
-            bool(ordered) and n_passed == len(ordered),
-            _short(total_msg),
-        )
-    )
-    return ordered
+# The solutions' kernels of this process, one per source notebook, with their answers: started when a check
+# first asks for a reference and kept for the whole run (the answers are the same for every student).
+_SOLUTIONS: dict = {}
+
+
+def close_solution_kernels() -> None:
+    """Stop the kernels that run the solution notebooks (started by hidden checks that ask for references).
+
+    Examples
+    --------
+    >>> close_solution_kernels()          # nothing running: nothing to do
+    """
+    while _SOLUTIONS:
+        _, (session, _memo) = _SOLUTIONS.popitem()
+        session.close()
+
+
+def _solution_student(source_path: Path, source, plan: GradingPlan, *, kernel_name, sandbox, hide, memory, seconds):
+    key = (str(source_path.resolve()), source_path.stat().st_mtime_ns)
+    if key not in _SOLUTIONS:
+        cells = [nbformat.v4.new_code_cell(cell_source(c)) for c in source.cells
+                 if c.get("cell_type") == "code" and c.get("id") not in plan.check_cells
+                 and TAG_SOLUTION_ONLY not in cell_tags(c)]
+        session = KernelSession(cells, source_path, source_path.parent, None, kernel_name, sandbox, hide, memory)
+        reason = session.start()
+        if reason:
+            session.dead_reason = f"the solution notebook could not run: {reason}"
+        _SOLUTIONS[key] = (session, {})
+        if len(_SOLUTIONS) == 1:
+            import multiprocessing.util
+
+            multiprocessing.util.Finalize(None, close_solution_kernels, exitpriority=10)   # worker processes
+    session, memo = _SOLUTIONS[key]
+    return RemoteStudent(session, (), seconds, memo)
 
 
 def grade_notebook(
@@ -652,20 +1033,17 @@ def grade_notebook(
     executed_path: str | os.PathLike | None = None,
     sandbox: bool = True,
     hide: list | tuple = (),
+    seed: int = 0,
+    memory: int | None = DEFAULT_MEMORY,
 ) -> list[ScoreRow]:
     """Grade one submitted notebook against its source; return its CSV rows (the last is TOTAL).
 
-    ``base_dir`` is the folder copied to the temporary working directory
-    (default: nothing but the notebook itself is copied); the kernel runs in
-    the copy of the notebook's folder.  ``executed_path``: where to save the
-    executed grading notebook (optional).
-
-    The notebook from :func:`build_grading_notebook` is executed with
-    nbclient (errors in cells do not stop the execution) and the results it
-    prints are turned into rows, with the points of the source.  Nothing
-    raises: a notebook that cannot be read or executed (invalid JSON, dead
-    kernel, a cell over ``timeout``...) gives a single ``TOTAL`` row with 0
-    points and the reason as message.  The submission is never modified.
+    The submission's cells (not its check cells) run in a sandboxed kernel;
+    then every check of the source, visible and hidden, runs in this
+    process and observes that kernel (see :mod:`deadtime.grading.checks`).
+    Nothing raises for a bad submission: a notebook that cannot be read or
+    run gives a single ``TOTAL`` row with 0 points and the reason.  The
+    submission is never modified.
 
     Parameters
     ----------
@@ -683,32 +1061,37 @@ def grade_notebook(
         that data files next to the notebook are found); it must contain
         ``path``.  Default None: only the notebook is copied.
     timeout : float or None, optional, keyword-only
-        Time limit per cell, in seconds, ``> 0`` (rounded up to a whole
-        second, the resolution of the kernel client); None: no limit.
-        Default 120. A cell past the limit is stopped from outside the
-        kernel and skipped, and the notebook runs again from a fresh copy
-        without it (up to three cells; then the notebook gets 0).
+        Time limit per cell of the student's notebook, in seconds, ``> 0``
+        (rounded up to a whole second, the resolution of the kernel client);
+        None: no limit.  Default 120.  A cell past the limit (or one that
+        stops the kernel) is skipped and the notebook runs again from a
+        fresh copy without it (up to three cells; then the notebook gets 0).
+        Each check has its own limit, enforced the same way.
     kernel_name : str, optional, keyword-only
         Jupyter kernel to run; default ``"python3"``.
     executed_path : str or os.PathLike, optional, keyword-only
-        Where to save the executed grading notebook (to look at a surprising
-        score); default None, not saved.
+        Where to save the executed notebook with the grader's observation
+        cells (to look at a surprising score); default None, not saved.
     sandbox : bool, optional, keyword-only
         Run the kernel inside bubblewrap (default True): the system is
         read-only, there is no network, the kernel and everything it starts
         live in their own PID namespace and die with the grading, and only
-        the notebook's temporary copy can be written. Raises
+        the notebook's temporary copy can be written.  Raises
         :class:`SandboxUnavailable` where ``bwrap`` cannot run; False runs
         the kernel as the grader's user (see :data:`NO_SANDBOX_WARNING`).
     hide : sequence of path-like, optional, keyword-only
         Folders (or files) the sandboxed kernel must not see, e.g. the
         solutions and the other submissions; they appear empty inside.
+    seed : int, optional, keyword-only
+        The grading run's seed: the checks' ``rng`` draws from it.
+    memory : int or None, optional, keyword-only
+        Address-space limit of the kernel in bytes (default 6 GiB); beyond
+        it the student's code gets ``MemoryError``.
 
     Returns
     -------
     list of ScoreRow
-        One row per check of the source (in its order; checks added by the
-        student are ignored), then the ``TOTAL`` row.
+        One row per check of the source (in its order), then ``TOTAL``.
 
     Examples
     --------
@@ -731,83 +1114,73 @@ def grade_notebook(
     """
     path = Path(path)
     notebook = notebook or path.name
+    if timeout is not None and not timeout > 0:
+        raise ValueError(f"timeout must be a number of seconds > 0, or None for no limit; got {timeout!r}")
     try:
         source = read_notebook(source_path)
+        plan = load_plan(source_path)
     except Exception as exc:  # noqa: BLE001
         return [ScoreRow(student, notebook, "TOTAL", 0, 0, False, _short(f"cannot read the source {source_path}: {exc}"))]
 
-    def fatal(reason: str, max_points: float = 0) -> list[ScoreRow]:
-        return [ScoreRow(student, notebook, "TOTAL", 0, max_points, False, _short(reason))]
+    def fatal(reason: str) -> list[ScoreRow]:
+        return [ScoreRow(student, notebook, "TOTAL", 0, plan.max_points, False, _short(reason))]
 
-    # max points known before execution, for the rows of notebooks that cannot run
-    static_max = 0.0
-    for cell in source.cells:
-        if is_check_cell(cell) and TAG_SOLUTION_ONLY not in cell_tags(cell):
-            static_max += sum(p for _, p in find_checks(cell_source(cell))[0])
-    if timeout is not None and not timeout > 0:
-        raise ValueError(f"timeout must be a number of seconds > 0, or None for no limit; got {timeout!r}")
-    submission, problem = _read_submission(path, base_dir)
+    submission, problem = _read_submission(path, Path(base_dir) if base_dir is not None else None)
     if problem:
-        return fatal(f"could not read the notebook: {problem}", static_max)
-    try:
-        nb, plan = build_grading_notebook(submission, source)
-    except Exception as exc:  # noqa: BLE001
-        return fatal(f"cannot grade: {exc}", static_max)
-
+        return fatal(f"could not read the notebook: {problem}")
     if sandbox and not sandbox_available():
         raise SandboxUnavailable(
             "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create "
             "namespaces here; install it, or pass --no-sandbox (sandbox=False) for trusted notebooks")
-    # A cell that runs past the limit is skipped and the notebook run again from a fresh copy: the checks
-    # that needed it lose their points, the others keep theirs (up to _MAX_SKIPPED cells, then 0 for all).
-    original, skipped = nb, []
-    while True:
-        nb = copy.deepcopy(original)
-        for i in skipped:
-            nb.cells[i]["source"] = (f"raise TimeoutError('this cell ran longer than the {format_number(timeout)} s "
-                                     f"limit; the grader skipped it')")
-        with tempfile.TemporaryDirectory(prefix="deadtime-grade-") as tmp:
-            work = Path(tmp) / "work"
-            if base_dir is not None:
-                base_dir = Path(base_dir)
-                try:
-                    shutil.copytree(base_dir, work, symlinks=True, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-                except (OSError, shutil.Error) as exc:
-                    return fatal(f"could not copy the student's folder: {exc}", plan.max_points)
-                workdir = work / path.parent.relative_to(base_dir)
-            else:
-                work.mkdir()
-                shutil.copy2(path, work / path.name)
-                workdir = work
-            km = None
-            if sandbox:
-                hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent]
-                km = _sandboxed_kernel_manager(kernel_name, Path(tmp), workdir, hidden)
-            reason, cell = _execute(nb, workdir, timeout, kernel_name, km)
-        if (reason and cell is not None and len(skipped) < _MAX_SKIPPED and cell not in skipped
-                and cell < len(nb.cells) - 1):                # (never the grader's own results cell)
-            skipped.append(cell)
-            continue
-        break
-
-    if executed_path is not None:
-        executed_path = Path(executed_path)
-        executed_path.parent.mkdir(parents=True, exist_ok=True)
-        nbformat.write(nb, os.fspath(executed_path))
-    if reason:
-        return fatal(reason, plan.max_points)
-    results = _parse_results(nb)
-    if results is None:
-        err = _cell_error(nb, nb.cells[-1].get("id"))
-        return fatal("no results: the grading cell " + (f"raised {err}" if err else "printed nothing"), plan.max_points)
-    rows = _rows_from_results(student, notebook, results, plan, nb)
-    if skipped:
-        cells = ", ".join(repr(_first_line(original.cells[i])) for i in skipped)
-        total = rows[-1]
-        rows[-1] = dataclasses.replace(total, message=_short(
-            f"{total.message}; skipped after running past the {format_number(timeout)} s limit: the cell(s) "
-            f"starting with {cells}"))
+    hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent]
+    session = KernelSession(student_cells(submission, plan), path, base_dir, timeout, kernel_name, sandbox,
+                            hidden, memory)
+    rows: list[ScoreRow] = []
+    try:
+        reason = session.start()
+        if reason:
+            _save_executed(session, executed_path)
+            return fatal(reason)
+        for planned in plan.checks:
+            spec = planned.check
+            limit = spec.timeout if spec.timeout is not None else timeout    # never without a limit
+            remote = RemoteStudent(session, spec.library, limit)
+            given = {"student": remote,
+                     "rng": np.random.default_rng(seed_for(f"{Path(source_path).stem}/{spec.exercise}", seed))}
+            if "solution" in spec.parameters:
+                given["solution"] = _solution_student(
+                    Path(source_path), source, plan, kernel_name=kernel_name, sandbox=sandbox, hide=hidden,
+                    memory=memory, seconds=None if spec.timeout is None else 4 * spec.timeout + 60)
+            kwargs = {p: given[p] for p in spec.parameters}
+            result = evaluate(spec, lambda: spec.test(**kwargs))
+            rows.append(ScoreRow(student, notebook, spec.exercise, result.points, result.max_points, result.passed,
+                                 _short(result.message)))
+        _save_executed(session, executed_path)
+    finally:
+        session.close()
+    n_passed = sum(r.passed for r in rows)
+    notes = [f"{n_passed} of {len(rows)} checks passed"]
+    if session.skipped:
+        cells = ", ".join(repr(_first_line(session.cells[i])) for i in session.skipped)
+        notes.append(f"skipped after running past the {format_number(timeout)} s limit or stopping the kernel: "
+                     f"the cell(s) starting with {cells}")
+    if session.restarts:
+        notes.append(f"the kernel was restarted {session.restarts} time(s) after a check ran too long or "
+                     "stopped it")
+    rows.append(ScoreRow(student, notebook, "TOTAL", sum(r.points for r in rows), sum(r.max_points for r in rows),
+                         bool(rows) and n_passed == len(rows), _short("; ".join(notes))))
     return rows
+
+
+def _save_executed(session: KernelSession, executed_path) -> None:
+    if executed_path is None:
+        return
+    nb = nbformat.v4.new_notebook()
+    cells = list(session.executed or session.cells)
+    nb.cells = cells + [c for c in session.observations if not any(c is d for d in cells)]
+    executed_path = Path(executed_path)
+    executed_path.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, os.fspath(executed_path))
 
 
 # --------------------------------------------------------------------------
@@ -953,7 +1326,7 @@ def not_graded(rows: list[ScoreRow]) -> list[ScoreRow]:
     return [r for r in rows if r.exercise == "TOTAL" and (r.student, r.notebook) not in checked]
 
 
-def write_report(rows: list[ScoreRow], out: str | os.PathLike) -> None:
+def write_report(rows: list[ScoreRow], out: str | os.PathLike, *, seed: int | None = None) -> None:
     """Write ``rows`` as JSON: per student and notebook, the total and every check with its message.
 
     Written whole to a temporary file and then renamed, like :func:`write_csv`.
@@ -964,6 +1337,9 @@ def write_report(rows: list[ScoreRow], out: str | os.PathLike) -> None:
         The rows of :func:`grade_submissions`.
     out : str or os.PathLike
         The JSON file to write.
+    seed : int, optional, keyword-only
+        The run's seed, recorded under ``"_run"`` so that a grading can be
+        repeated with the same inputs (``--seed``).
 
     Examples
     --------
@@ -989,6 +1365,8 @@ def write_report(rows: list[ScoreRow], out: str | os.PathLike) -> None:
                          graded=(r.student, r.notebook) not in skipped)
         else:
             entry["checks"].append({k: v for k, v in dataclasses.asdict(r).items() if k not in ("student", "notebook")})
+    if seed is not None:
+        data["_run"] = {"seed": int(seed)}
     if out.parent != Path("."):
         out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
@@ -1022,6 +1400,8 @@ def grade_submissions(
     report: str | os.PathLike | None = None,
     jobs: int = 1,
     sandbox: bool = True,
+    seed: int | None = None,
+    memory: int | None = DEFAULT_MEMORY,
 ) -> list[ScoreRow]:
     """Grade every notebook in ``submissions``; write the CSV ``out`` (unless None); return the rows.
 
@@ -1065,6 +1445,11 @@ def grade_submissions(
         solutions, the submissions folder and the outputs are hidden from
         it); default True. Without one available,
         :class:`SandboxUnavailable` is raised before anything runs.
+    seed : int, optional, keyword-only
+        Seed of the checks' varying inputs, the same for every student of
+        the run; default None: a new random seed, written in the report.
+    memory : int or None, optional, keyword-only
+        Address-space limit of each kernel, in bytes; default 6 GiB.
 
     Returns
     -------
@@ -1116,6 +1501,10 @@ def grade_submissions(
         raise SandboxUnavailable(
             "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create namespaces "
             "here; install it, or pass --no-sandbox (sandbox=False) for notebooks you trust")
+    if seed is None:
+        import secrets
+
+        seed = secrets.randbelow(2**32)
     hide = [submissions.resolve(), solutions.resolve()]
     for extra in (out, report, executed):
         if extra is not None:
@@ -1143,13 +1532,17 @@ def grade_submissions(
             )
             continue
         tasks.append(dict(path=path, source_path=source, student=student, notebook=notebook, base_dir=base_dir,
-                          timeout=timeout, kernel_name=kernel_name, sandbox=sandbox, hide=hide,
+                          timeout=timeout, kernel_name=kernel_name, sandbox=sandbox, hide=hide, seed=seed,
+                          memory=memory,
                           executed_path=(Path(executed) / student / notebook) if executed else None))
     if jobs == 1 or len(tasks) < 2:
-        for task in tasks:
-            if verbose:
-                print(f"grading {task['student']}/{task['notebook']}", file=sys.stderr, flush=True)
-            rows.extend(_grade_task(task))
+        try:
+            for task in tasks:
+                if verbose:
+                    print(f"grading {task['student']}/{task['notebook']}", file=sys.stderr, flush=True)
+                rows.extend(_grade_task(task))
+        finally:
+            close_solution_kernels()
     else:
         # each notebook runs in its own kernel process already; the workers only drive them
         import concurrent.futures
@@ -1165,7 +1558,7 @@ def grade_submissions(
     if out is not None:
         write_csv(rows, out)
         if report is not None:
-            write_report(rows, report)
+            write_report(rows, report, seed=seed)
     if verbose:
         _print_summary(rows)
         if out is not None:
