@@ -3,6 +3,7 @@ and the grader gives the solutions full points (hidden checks included)."""
 
 import csv
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -11,7 +12,7 @@ import pytest
 from nbclient import NotebookClient
 
 from deadtime.grading import generate_student_versions, grade_submissions
-from deadtime.grading.grade import sandbox_available
+from deadtime.grading.grade import load_plan, sandbox_available
 
 ROOT = Path(__file__).resolve().parents[1]
 SOLUTIONS = ROOT / "exercises" / "solutions"
@@ -74,3 +75,41 @@ def test_grader_gives_solutions_full_marks_and_stubs_zero(tmp_path):
         assert float(blank["points"]) == 0 and float(blank["max_points"]) == float(full["max_points"])
     # hidden checks were graded too
     assert any(r["exercise"].endswith("-general") for r in rows)
+
+
+HEADING = re.compile(r"^## Exercise (\d+)\b.*\((\d+(?:\.\d+)?) points(?:: (\d+(?:\.\d+)?) in the checks? below, "
+                     r"(\d+(?:\.\d+)?) in hidden checks at grading|, all in the checks? below)\)\s*$", re.M)
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_headings_state_how_the_points_split(source):
+    plan = load_plan(source)
+    nb = nbformat.read(source, as_version=4)
+    text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
+    headings = HEADING.findall(text)
+    numbers = sorted({int(m) for m in re.findall(r"^## Exercise (\d+)", text, re.M)})
+    assert [int(h[0]) for h in headings] == numbers, "every exercise heading states its point split"
+    for number, total, visible, hidden in headings:
+        checks = [p for p in plan.checks if p.check.exercise.startswith(f"ex{number}-")]
+        seen = sum(p.check.points for p in checks if not p.hidden)
+        unseen = sum(p.check.points for p in checks if p.hidden)
+        assert float(total) == seen + unseen, f"exercise {number}: the heading says {total} points"
+        if visible:
+            assert (float(visible), float(hidden)) == (seen, unseen), f"exercise {number}"
+        else:
+            assert unseen == 0, f"exercise {number} has hidden checks"
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_student_check_cells_call_checks_by_name_and_show_no_reference(source):
+    plan = load_plan(source)
+    student = nbformat.read(ROOT / "exercises" / source.name, as_version=4)
+    names = set()
+    for cell in student.cells:
+        if cell.get("id") in plan.check_cells:
+            for line in cell.source.splitlines():
+                m = re.fullmatch(r'grading\.run\("([\w.-]+)"\)', line.strip())
+                assert m, f"a student check cell holds more than a call by name: {line!r}"
+                names.add(m.group(1))
+    assert names == {p.check.exercise for p in plan.checks if not p.hidden}
+    assert (ROOT / "exercises" / "checks" / f"{source.stem}.py").is_file()
