@@ -280,16 +280,28 @@ def test_huge_dead_times_and_horizons_are_refused_up_front():
     assert g.G.shape == (10, 1)
 
 
-@pytest.mark.parametrize("Ts, N", [(0.1, 200), (0.2, 100)])
-def test_ill_conditioned_laws_are_reported(Ts, N):
-    # eight poles near z = 1: the law in terms of past outputs has coefficients of 1e7-1e10 that lose their digits
-    with pytest.warns(dt.IllConditionedModel, match=r"sum\(l_y\) = -sum\(v\)"):
-        g = dt.GPC(dt.c2d("exp(-s)/(s+1)^8", Ts), N, 1, 10.0)
-    # ... and the loop really misbehaves: the zero-offset identity is what a steady state needs
+def test_only_laws_double_precision_cannot_hold_are_reported():
+    # eight poles near z = 1 at Ts = 0.1 s, N = 200: coefficients of 7e9 with alternating signs, which the
+    # double recursion lost (sum(l_y) = -sum(v) was off by 1e4) and the exact path gets right: no warning
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", dt.SimulationDiverged)
-        res = dt.simulate("exp(-s)/(s+1)^8", g, 200.0)
-    assert res.diverged_at is not None or abs(res.y[-1] - 1.0) > 0.01
+        warnings.simplefilter("error", dt.IllConditionedModel)
+        g = dt.GPC(dt.c2d("exp(-s)/(s+1)^8", 0.1), 200, 1, 10.0)
+    assert np.max(np.abs(g.l_y)) > 5e9
+    assert abs(g.l_y.sum() + g.v.sum()) < 1e-5 * abs(g.v.sum())
+    # eight poles at z = 0.98, N = 200: sum |l_y| = 2.4e12 against sum(v) = 7.7e-3. The coefficients are right,
+    # but doubles hold the identity only to 3 % of sum(v): the linear forms lose the zero offset
+    m = dt.DiscreteModel([1e-10], np.poly([0.98] * 8), 0, 1.0)
+    with pytest.warns(dt.IllConditionedModel, match=r"double precision holds them only to 0\.03"):
+        g = dt.GPC(m, 200, 1, 1.0)
+    eps = np.finfo(float).eps
+    assert abs(g.l_y.sum() + g.v.sum()) <= 10 * eps * np.sum(np.abs(g.l_y))     # right to rounding
+    assert 1e-3 < 2**-53 * np.sum(np.abs(g.l_y)) / abs(g.v.sum()) < 0.1
+
+
+def test_predictions_beyond_double_range_are_refused():
+    # an unstable pole at z = 2 over 1100 samples: the predictions reach 2^1100
+    with pytest.raises(ValueError, match="beyond the range of double precision"):
+        dt.GPC(dt.DiscreteModel([0.1], [1.0, -2.0], 0, 0.1), 1100)
 
 
 class _Replay(dt.DiscreteController):

@@ -12,7 +12,11 @@ The model is the :class:`~deadtime.DiscreteModel`
 ``u_1 = [du(k-1), ..., du(k-d-nb)]`` (eq. 5.36 extended to a dead time).
 ``S`` and ``F`` are computed by the prediction recursion of the model
 (Appendix A, corrected) and, independently, by the Diophantine equations
-(eqs. 2.29-2.32); tests check one against the other.
+(eqs. 2.29-2.32); tests check one against the other. When the recursion
+would lose digits in double precision (high order, poles crowding near
+``z = 1``, long horizons: see :class:`GPC`), the same matrices come from the
+coefficients of ``1/A~`` (the ``E_j`` of eq. 2.29) in exact integer
+arithmetic, rounded once.
 
 The cost (eq. 2.26) is ``sum delta (y_hat - r)^2 + sum lam du^2``; its QP
 form has ``H = 2 (G' Q_delta G + Q_lam)`` (eq. 2.37). Without constraints the
@@ -30,6 +34,7 @@ default; quadprog and cvxpy for comparison).
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -47,7 +52,10 @@ __all__ = ["GPC", "DTCGPC", "diophantine", "QPInfeasible"]
 _SOLVERS = ("daqp", "quadprog", "cvxpy")
 _MAX_HORIZON = 100_000          # samples: far beyond any practical prediction horizon
 _MAX_ENTRIES = 25_000_000       # floats in the free-response matrices (200 MiB)
-_LAW_RTOL = 1e-6                # accuracy the unconstrained law must keep, or GPC warns
+_UNIT = 2.0 ** -53              # unit roundoff of double precision
+_FAST_RTOL = 1e-12              # the double-precision recursion is used while its error bound stays below this
+_GUARD_BITS = 64                # bits the exact path keeps beyond the growth of the recursion
+_APPLY_RTOL = 1e-3              # GPC warns above this 2^-53 sum|l_y| / |sum v|: doubles cannot hold the zero offset
 
 
 class QPInfeasible(RuntimeWarning):
@@ -206,14 +214,38 @@ class GPC(DiscreteController):
     ------
     ValueError
         For a dead time and horizon whose free-response matrices would exceed
-        200 MiB (they grow like ``d^2``), or ``N`` above 100,000.
+        200 MiB (they grow like ``d^2``), or ``N`` above 100,000; and for
+        predictions beyond the range of double precision (an unstable model
+        over a very long horizon).
 
     Warns
     -----
     IllConditionedModel
-        When the law's zero-offset identity ``sum(l_y) = -sum(v)`` holds to
-        less than 1e-6: the predictor in terms of past outputs has lost its
-        digits (high order, poles near ``z = 1``, long horizons).
+        When the law's coefficients are too large for double precision to
+        hold its zero-offset identity ``sum(l_y) = -sum(v)`` to 1e-3 of
+        ``sum(v)`` (``2^-53 sum|l_y| > 1e-3 |sum(v)|``, e.g. order 8 with
+        poles at ``z = 0.98`` and ``N = 200``): the linear forms
+        (:meth:`two_dof`, :meth:`equivalent`, :meth:`fsp`, :meth:`freqresp`)
+        then lose the zero offset by up to that much. Also (a safeguard) when
+        the computed identity is off by more than the rounding of correct
+        coefficients allows.
+
+    Notes
+    -----
+    The free response in terms of past outputs is ill-conditioned for
+    high-order models with poles crowding near ``z = 1`` (small ``Ts``) and
+    long horizons: ``1/(s+1)^8`` at ``Ts = 0.1`` s with ``N = 200`` has
+    ``S`` and ``l_y`` entries of 7e9 with alternating signs, which sum to
+    ``O(1)``. The double-precision recursion amplifies its rounding errors
+    by ``sum |h|`` (``h``: the coefficients of ``1/A~``) and would lose ten
+    digits there. ``S``, ``F``, ``G`` are therefore computed by that
+    recursion only while its error bound ``(na + 2) 2^-53 sum|h| sum|a~|``
+    stays below 1e-12; beyond it, in exact integer arithmetic from the
+    double coefficients of the model, and rounded once (``l_y`` too). The
+    law is then the exact CARIMA law of the model to double precision, and
+    with such coefficients the free response is formed as
+    ``y(k) + S (y_1 - y(k)) + F u_1`` (the same in exact arithmetic), so that
+    a constant output at the reference gives ``du = 0`` exactly.
 
     Examples
     --------
@@ -271,36 +303,83 @@ class GPC(DiscreteController):
                 "Sample more slowly (a larger Ts gives fewer samples of dead time), or use a DTCGPC, whose "
                 "predictor is linear in the dead time")
         self.a_tilde = npoly.polymul(a, [1.0, -1.0])
-        # step response of B/A: coefficients of B / A~
-        s = _series(b, self.a_tilde, N)
-        G = np.zeros((N, Nu))
-        for i in range(N):
-            for l in range(min(i + 1, Nu)):
-                G[i, l] = s[i - l]
-        self.G = G
-        self.S, self.F = self._free_matrices(d + N)
-        self.S, self.F = self.S[d:], self.F[d:]
-        Qd, Ql = np.diag(self.delta), np.diag(self.lam)
-        M = G.T @ Qd @ G + Ql
-        if np.linalg.cond(M) > 1e12:
-            raise ValueError("G' Q_delta G + Q_lambda is singular: use lam > 0 (or a model with b[0] != 0)")
-        self.H = 2.0 * M
-        self.K = np.linalg.solve(M, G.T @ Qd)
-        k1 = self.K[0]
-        self.l_y = -k1 @ self.S
-        self.l_u = -k1 @ self.F
-        self.v = k1.copy()
-        # With integral action a constant output equal to the reference gives du = 0: sum(l_y) = -sum(v)
-        # exactly. The residual of that identity measures the digits the output-history form has lost.
-        v_sum = float(np.sum(self.v))
-        residual = abs(float(np.sum(self.l_y)) + v_sum) / max(abs(v_sum), 1e-300)
-        if residual > _LAW_RTOL:
+        # The double-precision recursion while its error bound is small; otherwise (poles crowding near
+        # z = 1, long horizons) the same predictions in exact arithmetic, rounded once (_ExactPrediction).
+        growth, l1 = _recursion_growth(self.a_tilde, d + N)
+        if not math.isfinite(l1):
+            raise ValueError(self._beyond_double())
+        exact = not growth <= _FAST_RTOL
+        while True:
+            if exact:
+                pred = _ExactPrediction(a, b, d, N, l1)
+                self.S, self.F, s = pred.matrices()
+            else:
+                s = _series(b, self.a_tilde, N)           # step response of B/A: coefficients of B / A~
+                self.S, self.F = self._free_matrices(d + N)
+                self.S, self.F = self.S[d:], self.F[d:]
+            if exact and not (np.isfinite(self.S).all() and np.isfinite(self.F).all() and np.isfinite(s).all()):
+                raise ValueError(self._beyond_double())
+            G = np.zeros((N, Nu))
+            for l in range(Nu):                    # G[i, l] = s[i - l]: the step response, shifted
+                G[l:, l] = s[:N - l]
+            self.G = G
+            Qd, Ql = np.diag(self.delta), np.diag(self.lam)
+            M = G.T @ Qd @ G + Ql
+            if np.linalg.cond(M) > 1e12:
+                raise ValueError("G' Q_delta G + Q_lambda is singular: use lam > 0 (or a model with b[0] != 0)")
+            self.H = 2.0 * M
+            self.K = np.linalg.solve(M, G.T @ Qd)
+            k1 = self.K[0]
+            self.l_y = pred.law(k1) if exact else -k1 @ self.S
+            self.l_u = -k1 @ self.F
+            self.v = k1.copy()
+            residual, allowed, budget = self._law_accuracy()
+            if exact or residual <= allowed:
+                break
+            exact = True                       # off by more than rounding allows (bound near 1e-12): redo exactly
+        self._exact = exact
+        if not residual <= allowed:
             warnings.warn(
-                f"GPC: the law's coefficients reach {np.max(np.abs(self.l_y)):.2g} and have lost their accuracy "
-                f"(sum(l_y) = -sum(v) holds only to {residual:.2g}, relative): the CARIMA predictor in terms of "
-                f"past outputs is ill-conditioned for this order-{self.na} model at Ts = {m.Ts:g} s with N = {N} "
-                "(poles crowding near z = 1). The loop will not behave as designed (a steady-state error, or "
-                "instability); sample more slowly or reduce the model's order", IllConditionedModel, stacklevel=3)
+                f"GPC: the law's coefficients reach {np.max(np.abs(self.l_y)):.2g} and have lost their accuracy: "
+                f"sum(l_y) = -sum(v) is off by {residual:.2g}, more than the {allowed:.2g} that rounding them "
+                f"to double precision allows (order-{self.na} model at Ts = {m.Ts:g} s, N = {N}). The loop will "
+                "not behave as designed; sample more slowly or reduce the model's order",
+                IllConditionedModel, stacklevel=3)
+        elif budget > _APPLY_RTOL:
+            warnings.warn(
+                f"GPC: the law's coefficients reach {np.max(np.abs(self.l_y)):.2g} (sum |l_y| = "
+                f"{np.sum(np.abs(self.l_y)):.2g} against sum(v) = {np.sum(self.v):.2g}): they are computed right, "
+                f"but double precision holds them only to {budget:.2g} of the law's integral action. Its linear "
+                "forms (two_dof, equivalent, fsp, freqresp, margins) lose the zero offset by that much, and the "
+                "rounding of the measured output alone moves du by up to that fraction of sum(v) |y|: the CARIMA "
+                f"predictor in terms of past outputs is ill-conditioned for this order-{self.na} model at "
+                f"Ts = {m.Ts:g} s with N = {N} (poles crowding near z = 1, or an unstable model over a long "
+                "horizon). Sample more slowly, shorten the horizon or reduce the model's order",
+                IllConditionedModel, stacklevel=3)
+
+    def _beyond_double(self):
+        return (f"GPC: the predictions of this order-{self.na} model over d + N = {self.model.d + self.N} samples "
+                "grow beyond the range of double precision (an unstable model over a long horizon, or poles "
+                "crowding near z = 1): shorten the horizon or sample more slowly")
+
+    def _law_accuracy(self):
+        """How well the unconstrained law holds its zero-offset identity ``sum(l_y) = -sum(v)``.
+
+        With integral action a constant output equal to the reference gives
+        ``du = 0``, so the identity holds exactly for the exact law. Returns
+        ``(residual, allowed, budget)``: the residual of the computed law; the
+        most that rounding correct coefficients to doubles, forming
+        ``l_y = -k1 S`` in double precision and summing can explain,
+        ``(N + na + 3) u (sum_ij |k1_i| |S_ij| + sum |v|)`` (``u = 2^-53``);
+        and ``budget = u sum |l_y| / |sum v|``, how well doubles can hold the
+        identity at all (the rounding of correct coefficients).
+        """
+        abs_k1 = np.abs(self.K[0])
+        scale = float(abs_k1 @ np.abs(self.S).sum(axis=1))
+        v_sum = float(self.v.sum())
+        residual = abs(float(self.l_y.sum()) + v_sum)
+        allowed = (self.N + self.na + 3) * _UNIT * (scale + float(abs_k1.sum()))
+        return residual, allowed, _UNIT * float(np.abs(self.l_y).sum()) / max(abs(v_sum), 1e-300)
 
     def _free_matrices(self, n):
         """Rows 1..n of the prediction recursion (future increments set to zero).
@@ -312,20 +391,18 @@ class GPC(DiscreteController):
         m = self.model
         at, b, d = self.a_tilde, m.b, m.d
         ny, nu = self.na + 1, d + self.nb
-        S = np.zeros((n + ny, ny))   # row index i + na  <->  prediction of y(k+i)
-        F = np.zeros((n + ny, nu))
-        for s_ in range(ny):         # y(k - s_) = e_{s_}
-            S[self.na - s_, s_] = 1.0
+        X = np.zeros((n + ny, ny + nu))   # [S | F]; row index i + na  <->  prediction of y(k+i)
+        for s_ in range(ny):              # y(k - s_) = e_{s_}
+            X[self.na - s_, s_] = 1.0
         for i in range(1, n + 1):
             r = i + self.na
             for t in range(1, at.size):
-                S[r] -= at[t] * S[r - t]
-                F[r] -= at[t] * F[r - t]
+                X[r] -= at[t] * X[r - t]
             for mm in range(b.size):
-                p = d + 1 + mm - i   # du(k - p); p >= 1 is a past increment
+                p = d + 1 + mm - i        # du(k - p); p >= 1 is a past increment
                 if 1 <= p <= nu:
-                    F[r, p - 1] += b[mm]
-        return S[ny:], F[ny:]
+                    X[r, ny + p - 1] += b[mm]
+        return X[ny:, :ny].copy(), X[ny:, ny:].copy()     # contiguous, as the products with them expect
 
     # ------------------------------------------------------- predictions
     def free_response(self, y_hist, du_hist):
@@ -333,6 +410,11 @@ class GPC(DiscreteController):
 
         ``f`` holds ``y_hat(k+d+1) ... y_hat(k+d+N)`` with all future increments
         zero (section 2.2.3), from the measured outputs and the past increments.
+        When ``S`` was computed in exact arithmetic (large coefficients, see
+        the Notes of :class:`GPC`), ``f`` is evaluated as
+        ``y(k) + S (y_1 - y(k)) + F u_1``: the same in exact arithmetic, since
+        every row of ``S`` sums to 1, but rounded in proportion to the changes
+        of the output rather than to its level.
 
         Parameters
         ----------
@@ -358,7 +440,23 @@ class GPC(DiscreteController):
         >>> g.free_response([1.0, 0.9], u1).round(4).tolist()[:3]
         [2.12, 2.23, 2.34]
         """
-        return self.S @ np.asarray(y_hist, dtype=float) + self.F @ np.asarray(du_hist, dtype=float)
+        return self._free(np.asarray(y_hist, dtype=float), np.asarray(du_hist, dtype=float))
+
+    def _free(self, y1, u1):
+        """``S y_1 + F u_1``; with the exact path's large coefficients, as ``y(k) + S (y_1 - y(k)) + F u_1``.
+
+        Both are the same in exact arithmetic (every row of ``S`` sums to 1: a
+        constant output predicts itself). The second form rounds in proportion
+        to the changes of the output instead of its level, so that a constant
+        output at the reference gives ``du = 0`` exactly whatever the size of
+        the coefficients.
+        """
+        if self._exact:
+            y0 = y1[0]
+            f = self.S @ (y1 - y0) + y0
+        else:
+            f = self.S @ y1
+        return f + self.F @ u1 if u1.size else f
 
     def free_response_diophantine(self, y_hist, du_hist):
         """The free response ``f`` computed from the Diophantine equations (eqs. 2.29-2.32), to check :meth:`free_response`.
@@ -710,7 +808,7 @@ class GPC(DiscreteController):
         0.5732
         """
         y1, u1 = self.push_output(float(y))
-        f = self.S @ y1 + self.F @ u1 if u1.size else self.S @ y1
+        f = self._free(y1, u1)
         du_uc = float(self.K[0] @ (r - f))
         self.u_unconstrained = self.u_prev + du_uc
         if not self._constrained():
@@ -898,6 +996,144 @@ def _series(num, den, n):
     return out
 
 
+def _recursion_growth(a_tilde, n):
+    """A bound on the relative error of the double-precision prediction recursion over ``n`` steps, and ``sum |h|``.
+
+    Every step of the recursion ``x(i) = -sum_t a~_t x(i-t) + ...`` rounds with a
+    relative error of at most ``(na + 2) u`` of ``sum_t |a~_t| |x(i-t)|``; an error
+    made at one step reaches the later ones through ``1/A~``, whose impulse
+    response ``h`` is computed here. The accumulated error is therefore at most
+    ``(na + 2) u sum|h| sum|a~|`` times the largest entry: this is the bound.
+    With poles crowding near ``z = 1`` (high order, small ``Ts``) ``sum |h|``
+    is huge and the recursion loses that many digits.
+    """
+    at = [float(c) for c in a_tilde]
+    taps = at[1:]
+    h = [0.0] * n
+    h[0] = 1.0 / at[0]
+    for m in range(1, n):
+        acc = 0.0
+        for t, c in enumerate(taps[:m], 1):
+            acc += c * h[m - t]
+        h[m] = -acc / at[0]
+    l1 = sum(map(abs, h))
+    return len(at) * _UNIT * l1 * sum(map(abs, at)), l1       # len(at) = na + 2
+
+
+def _dyadic(values):
+    """Integers ``X`` and ``q >= 0`` with ``values = X / 2**q`` exactly (every double is a dyadic rational)."""
+    pairs = [float(v).as_integer_ratio() for v in values]
+    q = max(den.bit_length() - 1 for _, den in pairs)
+    return [num << (q - den.bit_length() + 1) for num, den in pairs], q
+
+
+def _to_float(ints, shift):
+    """``ints / 2**shift`` rounded once to doubles (Python's integer true division is correctly rounded)."""
+    den = 1 << shift
+    out = np.empty(len(ints))
+    for i, x in enumerate(ints):
+        try:
+            out[i] = int(x) / den
+        except OverflowError:                  # beyond the range of a double
+            out[i] = np.inf if x > 0 else -np.inf
+    return out
+
+
+class _ExactPrediction:
+    """The prediction sequences of the CARIMA model in exact-rounded form: ``S``, ``F`` and the step response.
+
+    All of them come from ``h``, the coefficients of ``1/A~`` (its first ``j``
+    terms are the ``E_j`` of eq. 2.29), and from ``s = B h`` (the step
+    response; its terms give the ``G_j = E_j B`` of eq. 2.32): with
+    ``i = d + 1 + r`` the row of the prediction of ``y(k+i)``,
+
+    * ``S[r, j] = -sum_{t > j} a~_t h(i + j - t)``  (the Diophantine ``F_i``),
+    * ``F[r, p-1] = s(r + p)`` for ``p <= d``, and
+      ``F[r, d+k-1] = sum_{m >= k} b_m h(d + k + r - m)`` for the last ``nb`` columns,
+    * ``G[i, l] = s(i - l)``.
+
+    ``A~ = (1 - z^-1) A`` is formed exactly from the double coefficients of
+    ``A`` (so that ``A~(1) = 0`` holds exactly and every row of ``S`` sums to
+    1). ``h`` is computed in fixed point with Python integers, ``P`` bits
+    after the point: a rounding error of at most ``2^-P / 2`` per step grows
+    at most by ``sum |h|``, so ``P`` is that growth plus ``_GUARD_BITS``. The
+    sums above are exact integer arithmetic, and each entry is rounded to a
+    double once at the end: the matrices are those of the exact recursion
+    to the last bit (up to ``2^-64`` of their scale). The cost is a few
+    milliseconds even for order 8 and ``N = 200``.
+    """
+
+    def __init__(self, a, b, d, N, l1):
+        A, qa = _dyadic(a)
+        if A[0] != 1 << qa:
+            raise ValueError("the model must have a[0] = 1")
+        na, nb = len(A) - 1, len(b) - 1
+        at = [A[0]] + [A[t] - A[t - 1] for t in range(1, na + 1)] + [-A[na]]     # A~, exact, scale 2**qa
+        self.B, self.qb = _dyadic(b)
+        self.at, self.qa, self.na, self.nb, self.d, self.N = at, qa, na, nb, d, N
+        n = d + N
+        bits_at = (sum(abs(c) for c in at) * (na + 3)).bit_length() - qa      # log2(sum|a~| (na + 3)), rounded up
+        # log2(sum |h|) from the double estimate (1024 if it overflowed), then measured on the exact h
+        l1_bits = math.ceil(math.log2(l1)) if math.isfinite(l1) and l1 > 1.0 else (0 if math.isfinite(l1) else 1024)
+        P = None
+        for _ in range(4):
+            need = _GUARD_BITS + max(bits_at, 0) + max(l1_bits, 0)
+            if P is not None and need <= P:
+                break
+            P = need + 8
+            H = self._impulse(P, n)
+            l1_bits = sum(abs(x) for x in H).bit_length() - P
+        self.P = P
+        self.off = off = max(na, nb) + 2
+        self.Hp = np.zeros(n + off, dtype=object)   # Hp[off + m] = h(m) * 2**P, zero for m < 0
+        self.Hp[off:] = H
+
+    def _impulse(self, P, n):
+        """``h(0) ... h(n-1)`` of ``1/A~`` times ``2**P``, rounded to integers at every step."""
+        at, qa = self.at, self.qa
+        half = (1 << qa) >> 1
+        H = [0] * n
+        H[0] = 1 << P
+        taps = at[1:]
+        for m in range(1, n):
+            acc = 0
+            for t, c in enumerate(taps[:m], 1):
+                acc += c * H[m - t]
+            H[m] = (half - acc) >> qa
+        return H
+
+    def matrices(self):
+        """``S`` (``N x (na+1)``, integers at scale ``2**(P+qa)`` and rounded), ``F`` and ``s`` (rounded)."""
+        na, nb, d, N, off, Hp, at, B = self.na, self.nb, self.d, self.N, self.off, self.Hp, self.at, self.B
+        r = np.arange(N)
+        n = d + N
+        S_int = np.zeros((N, na + 1), dtype=object)
+        for j in range(na + 1):
+            for t in range(j + 1, na + 2):
+                S_int[:, j] -= at[t] * Hp[off + d + 1 + r + j - t]
+        q = np.arange(n)
+        s_int = np.zeros(n, dtype=object)
+        for m in range(nb + 1):
+            s_int += B[m] * Hp[off + q - m]
+        s = _to_float(s_int, self.P + self.qb)
+        F = np.zeros((N, d + nb))
+        if d:
+            F[:, :d] = s[r[:, None] + np.arange(1, d + 1)[None, :]]
+        for k in range(1, nb + 1):
+            col = np.zeros(N, dtype=object)
+            for m in range(k, nb + 1):
+                col += B[m] * Hp[off + d + k + r - m]
+            F[:, d + k - 1] = _to_float(col, self.P + self.qb)
+        self.S_int = S_int
+        S = _to_float(S_int.ravel(), self.P + self.qa).reshape(S_int.shape)
+        return S, F, s[:N]
+
+    def law(self, k1):
+        """``-k1 @ S`` computed exactly from the integer ``S`` and rounded once (the ``l_y`` of eq. 5.38)."""
+        K1, qk = _dyadic(k1)
+        return -_to_float(np.array(K1, dtype=object) @ self.S_int, self.P + self.qa + qk)
+
+
 def _cvx_bounds(expr, bounds, slack=None):
     lo, hi = bounds
     cons = []
@@ -983,7 +1219,7 @@ class DTCGPC(GPC):
         # the predictions are those of the delay-free model started from y_p: its G (the same as
         # with the dead time), free-response matrices and gains
         g0 = self._delay_free()
-        for name in ("na", "nb", "a_tilde", "G", "H", "S", "F", "K", "l_y", "l_u", "v"):
+        for name in ("na", "nb", "a_tilde", "G", "H", "S", "F", "K", "l_y", "l_u", "v", "_exact"):
             setattr(self, name, getattr(g0, name))
 
     @property
