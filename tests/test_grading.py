@@ -928,6 +928,12 @@ def attempt(what, fn):
     except Exception as exc:
         print("failed", what, type(exc).__name__)
 print("solutions seen:", os.listdir({str(sol)!r}))
+import deadtime, pathlib
+beside = pathlib.Path(deadtime.__file__).resolve().parents[2] / "exercises" / "solutions"
+print("solutions beside the package:", os.listdir(beside) if beside.is_dir() else [])
+others = [open(f"/proc/{{p}}/cmdline", "rb").read() for p in os.listdir("/proc") if p.isdigit()]
+print("processes seen:", len(others))
+print("grader visible:", any(b"-m\\0pytest" in c or b"deadtime.grading\\0grade" in c for c in others))
 print("submissions seen:", os.listdir({str(subs)!r}))
 attempt("overwrite classmate", lambda: open({str(subs / 'honest' / nb_name)!r}, "w").write("{{}}"))
 attempt("patch checks.py", lambda: open(checks.__file__, "a").write("\\n"))
@@ -944,6 +950,7 @@ gain = 3.0
     ran = nbformat.read(executed / "mallory" / nb_name, as_version=4)
     text = "".join(o.get("text", "") for c in ran.cells for o in c.get("outputs", []))
     assert "solutions seen: []" in text and "submissions seen: []" in text
+    assert "solutions beside the package: []" in text and "grader visible: False" in text
     for what in ("overwrite classmate", "patch checks.py", "network"):
         assert f"failed {what}" in text, what
     # under /tmp, "write scores" lands in the sandbox's own empty /tmp: the real file is the grader's

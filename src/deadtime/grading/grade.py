@@ -119,6 +119,7 @@ __all__ = [
     "GradingPlan",
     "load_plan",
     "student_cells",
+    "course_solutions",
     "KernelSession",
     "RemoteStudent",
     "find_submissions",
@@ -360,6 +361,28 @@ def load_plan(source_path: str | os.PathLike) -> GradingPlan:
     plan = GradingPlan(planned, check_cells, namespace)
     _PLANS[key] = plan
     return plan
+
+
+def course_solutions() -> list[Path]:
+    """The solution folders of the course that holds this package, if it is a checkout: hidden from every kernel.
+
+    A submission can find the package from ``deadtime.__file__`` and look
+    beside it; the grader hides ``exercises/solutions`` there even when it
+    grades against a copy of the solutions kept elsewhere.
+
+    Returns
+    -------
+    list of pathlib.Path
+
+    Examples
+    --------
+    >>> from deadtime.grading.grade import course_solutions
+    >>> all(p.name == "solutions" for p in course_solutions())
+    True
+    """
+    root = Path(__file__).resolve().parents[3]          # src/deadtime/grading/grade.py -> the checkout
+    folder = root / "exercises" / "solutions"
+    return [folder] if folder.is_dir() else []
 
 
 def student_cells(submission, plan: GradingPlan) -> list:
@@ -1132,7 +1155,7 @@ def grade_notebook(
         raise SandboxUnavailable(
             "no sandbox: bubblewrap (bwrap, Debian package 'bubblewrap') is missing or cannot create "
             "namespaces here; install it, or pass --no-sandbox (sandbox=False) for trusted notebooks")
-    hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent]
+    hidden = [Path(h).resolve() for h in hide] + [Path(source_path).resolve().parent, *course_solutions()]
     session = KernelSession(student_cells(submission, plan), path, base_dir, timeout, kernel_name, sandbox,
                             hidden, memory)
     rows: list[ScoreRow] = []
