@@ -15,6 +15,8 @@ exclude_patterns:
   - src
   - tests
   - bench
+  - apps
+  - test-artifacts
   - .ci
   - .git
   - .hypothesis

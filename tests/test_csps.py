@@ -192,3 +192,52 @@ def test_every_example_runs():
         assert np.isfinite(run.J) and not run.problems, (name, run.problems)
     with pytest.raises(ValueError, match="boiler"):
         Session.example("steam engine")
+
+
+# --------------------------------------------------------------------------
+# the app (without a browser; tests/test_csps_browser.py drives it in Chromium)
+# --------------------------------------------------------------------------
+
+
+def test_the_app_edits_its_session_and_shows_errors_under_their_fields():
+    import base64
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from deadtime.csps_app import CSPSApp, format_block, parse_block
+
+    assert parse_block(format_block(BOILER_FR)) == BOILER_FR
+    for bad in ("1, x / 1", "1 / 2 / 3", "/ 1", "nan / 1"):
+        with pytest.raises(ValueError):
+            parse_block(bad)
+    app = CSPSApp.example("boiler")
+    assert app.fields["controller.T0"].value == 4.0
+    app.set("controller.T0", 6.0)
+    assert app.session.last.J == Session.example("boiler").update({"controller.T0": 6.0}).run().J
+    assert f">{app.session.last.J:.4g}<" in app.readouts.value
+    good = app.session.last
+    app.set("process.Ts", -1.0)
+    assert "must be &gt; 0" in app.errors["process.Ts"].value and app.session.last is good
+    assert "last good run" in app.status.value
+    app.set("process.Ts", 0.5)
+    assert app.errors["process.Ts"].value == "" and app.session.last is not good
+    app.set("constraints.u_max", "lots")
+    assert "needs a number" in app.errors["constraints.u_max"].value
+    app.set("constraints.u_max", "0.05")
+    app.set("controller.family", "GPC")                      # the tunings follow the family
+    assert list(app.fields["controller.tuning"].options) == ["GPC"] and app.session.controller.tuning == "GPC"
+    app.set("constraints.antiwindup", "ER")
+    assert app.session.constraints.antiwindup == "ER"
+    app.pin()
+    app.set("controller.lam", 10.0)
+    assert app.table.value.count("<tr>") == 3                  # header, the pinned run, the last one
+    links = app.export()
+    for name in ("runs.csv", "figure.png", "figure.svg", "csps_run.py"):
+        assert f'download="{name}"' in links
+    script = links.split('download="csps_run.py" href="data:text/x-python;base64,')[1].split('"')[0]
+    assert base64.b64decode(script).decode() == app.session.to_python()
+    app.example_box.value = "shower"                          # loading an example sets every field
+    assert app.fields["process.plant"].value == "18.7*exp(-8*s)/(13.7*s+1)"
+    assert app.session.last.settings["process"]["Ts"] == 1.0
+    assert app.timing["first"] <= app.timing["complete"]

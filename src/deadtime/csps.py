@@ -424,6 +424,9 @@ class Run:
         The five panels as plain data.
     seconds : float
         Time the run took.
+    objects : dict, optional
+        The plant, model and controller the run was made with (for
+        :meth:`Session.analyse`); not compared or shown.
 
     Examples
     --------
@@ -444,6 +447,7 @@ class Run:
     problems: list
     settings: dict
     seconds: float
+    objects: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
     def indices(self) -> dict:
         """The run's numbers as a dict: J, J_time, Ms, DM, GM, PM, min R_I/|dP| (None where not computed).
@@ -809,16 +813,27 @@ class Session:
             except FieldError:
                 raise
             except (ValueError, TypeError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
-                raise FieldError(step.field or step.target, str(exc).split("\n")[0]) from None
+                message = str(exc).split("\n")[0]
+                field = step.field or step.target
+                if field == "controller":          # the library names the option it refuses: point at its field
+                    for word, where in (("antiwindup", "constraints.antiwindup"), ("mapping", "constraints.mapping"),
+                                        ("Tt", "constraints.Tt"), ("limits", "constraints.u_max")):
+                        if word in message:
+                            field = where
+                            break
+                raise FieldError(field, message) from None
         return values
 
-    def run(self, label: str | None = None) -> Run:
+    def run(self, label: str | None = None, *, robustness: bool | None = None) -> Run:
         """Build the controller, simulate, compute the indices; keep the run as :attr:`last`.
 
         Parameters
         ----------
         label : str, optional
             Name of the run (default :meth:`label`).
+        robustness : bool, optional, keyword-only
+            Compute Ms, DM, GM and R_I now (default: ``analysis.robustness``);
+            an app can run without them, draw, and call :meth:`analyse` next.
 
         Returns
         -------
@@ -855,12 +870,30 @@ class Session:
         except ValueError as exc:
             J = J_time = float("nan")
             problems.append(("simulation", f"J: {exc}"))
-        margins = w = RI = dP = band = None
-        if self.analysis.robustness:
-            margins, w, RI, dP, band = self._robustness(values, problems)
-        run = Run(label or self.label(), res, float(J), float(J_time), margins, w, RI, dP, band, problems,
-                  self.settings(), time.perf_counter() - start)
+        run = Run(label or self.label(), res, float(J), float(J_time), None, None, None, None, None, problems,
+                  self.settings(), time.perf_counter() - start,
+                  {k: values[k] for k in ("plant", "model", "controller")})
+        if self.analysis.robustness if robustness is None else robustness:
+            self.analyse(run)
         self.last = run
+        return run
+
+    def analyse(self, run: Run) -> Run:
+        """Compute the robustness indices of ``run`` (Ms, DM, GM, PM, R_I, |dP|, the error band) in place.
+
+        Parameters
+        ----------
+        run : Run
+            A run of this session (it keeps its controller and models).
+
+        Returns
+        -------
+        Run
+            ``run``, with ``margins``, ``w``, ``RI``, ``dP`` and ``band`` set.
+        """
+        start = time.perf_counter()
+        run.margins, run.w, run.RI, run.dP, run.band = self._robustness(run.objects, run.problems)
+        run.seconds += time.perf_counter() - start
         return run
 
     def _robustness(self, values: dict, problems: list):
