@@ -22,6 +22,9 @@ parts:
   - caption: The control signal governor
     chapters:
       - file: book/csg/csg
+  - caption: A tool for your own process
+    chapters:
+      - file: book/csps/csps
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time
