@@ -241,3 +241,21 @@ def test_the_app_edits_its_session_and_shows_errors_under_their_fields():
     assert app.fields["process.plant"].value == "18.7*exp(-8*s)/(13.7*s+1)"
     assert app.session.last.settings["process"]["Ts"] == 1.0
     assert app.timing["first"] <= app.timing["complete"]
+
+
+def test_the_app_never_shows_a_traceback(monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from deadtime.csps_app import CSPSApp
+
+    app = CSPSApp.example("first-order")
+    good = app.session.last
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("solver exploded")
+
+    monkeypatch.setattr(app.session, "run", broken)
+    app.set("controller.T0", 2.0)
+    assert "the run failed: RuntimeError: solver exploded" in app.status.value
+    assert app.session.last is good and "Traceback" not in app.status.value

@@ -135,6 +135,13 @@ def test_the_app_shows_what_the_session_computes_and_nothing_leaves_the_machine(
             page.locator(".csps-field-constraints-antiwindup select").first.select_option(label="ER")
             expected.constraints.antiwindup = "ER"
             check("with ER")
+            enable = page.locator(".csps-field-constraints-enabled input").first
+            enable.click()                                             # constraints off ...
+            expected.constraints.enabled = False
+            check("no constraints")
+            enable.click()                                             # ... and on again
+            expected.constraints.enabled = True
+            check("constraints on")
             page.locator(".csps-field-controller-family select").first.select_option("FSP")
             expected.controller.family, expected.controller.tuning = "FSP", "T0"
             check("FSP")

@@ -299,6 +299,9 @@ EXAMPLES = {
                    simulation=dict(t_end=400.0, r_amplitude=14.0, r_time=5.0, q_amplitude=-0.15, q_time=200.0),
                    constraints=dict(enabled=True, u_min=0.0, u_max=1.0, antiwindup="ER"),
                    controller=dict(family="PID", tuning="T0", T0=8.0)),
+    "case-3.1.2": dict(process=dict(plant="exp(-2*s)/(s^2+0.8*s+1)", model="exp(-2.7*s)/(0.62*s+1)", Ts=0.1),
+                       simulation=dict(t_end=100.0, r_time=1.0, q_amplitude=-0.2, q_time=50.0, noise_var=0.02),
+                       controller=dict(family="PID", tuning="T0", T0=2.0)),
     "integrator": dict(process=dict(plant="exp(-s)/s", model="exp(-s)/s", Ts=0.1),
                        simulation=dict(t_end=100.0, r_time=1.0, q_amplitude=-0.2, q_time=50.0),
                        constraints=dict(enabled=True, u_min=-0.1, u_max=0.6, du_max=0.1, y_min=0.0, y_max=1.1,
@@ -535,9 +538,11 @@ class Session:
 
         Parameters
         ----------
-        name : {"first-order", "boiler", "shower", "integrator"}
+        name : {"first-order", "boiler", "shower", "case-3.1.2", "integrator"}
             Eq. 4.1; the boiler of eqs. 4.2-4.3 (case study 4.2); the electric
-            shower of eq. 3.34; the integrator of section 3.2.2.
+            shower of eq. 3.34; the second-order process of case study 3.1.2
+            with its FOPDT model (eqs. 3.12-3.13, noise variance 0.02); the
+            integrator of section 3.2.2.
 
         Returns
         -------

@@ -455,16 +455,23 @@ class CSPSApp:
         start = time.perf_counter()
         for err in self.errors.values():
             err.value = ""
+        self.status.value = "<span>running…</span>"        # long GPC runs: the page says so at once
         try:
             run = self.session.run(robustness=False)
         except FieldError as err:
             self._show_error(err)
             return
+        except Exception as exc:  # noqa: BLE001 - an app never shows a traceback; the last good run stays
+            self._show_error(FieldError("controller", f"the run failed: {type(exc).__name__}: {exc}"))
+            return
         robust = self.session.analysis.robustness
         self._draw(run, computing=robust)
         first = time.perf_counter() - start
         if robust:
-            self.session.analyse(run)
+            try:
+                self.session.analyse(run)
+            except Exception as exc:  # noqa: BLE001
+                run.problems.append(("analysis", f"no robustness indices: {type(exc).__name__}: {exc}"))
             self._draw(run, computing=False)
         #: seconds from the change to the first redraw (simulation and J) and to the complete one
         self.timing = {"first": first, "complete": time.perf_counter() - start}
