@@ -27,8 +27,11 @@ exclude_patterns:
   - README.md
 
 execute:
-  # every lesson and exercise is executed when the book is built; "cache" re-runs only changed notebooks
+  # every lesson is executed when the book is built ("cache" re-runs only changed notebooks); the
+  # exercises are shown as students get them (statement and code to fill in, no "0 points" output)
   execute_notebooks: cache
+  exclude_patterns:
+    - "exercises/*"
   timeout: 300
   allow_errors: false
 
@@ -47,10 +50,16 @@ launch_buttons:
   notebook_interface: jupyterlab
 
 sphinx:
-  # MathJax served from the book itself, so formulas render offline too
+  # MathJax served from the book itself, so formulas render offline too; offline_book (book/_ext):
+  # each script once, a default colour mode, and book/_static/book.css
   extra_extensions:
     - sphinx-mathjax-offline
+  local_extensions:
+    offline_book: book/_ext
   config:
+    html_static_path: ["book/_static"]
+    # no widget manager or require.js from CDNs: the HTML book shows the explorers' static figures
+    nb_ipywidgets_js: {}
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true

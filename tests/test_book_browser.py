@@ -1,0 +1,136 @@
+"""Every page of the built HTML book, opened in headless Chromium with the network cut.
+
+Run after `jupyter-book build .` (.ci/run does, with BOOK_BUILT=1): each page must load nothing from
+outside the machine, log no console error, fit its column (wide tables scroll in their own box), and
+stay light; exercise pages show the student's statement and code, never executed "0 points" output;
+search finds pages when the book is served. Without a built book the test skips (with BOOK_BUILT=1
+it fails instead); without Chromium or Playwright it skips, except under CI=true.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import os
+import re
+import shutil
+import socketserver
+import threading
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+HTML = ROOT / "_build" / "html"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+ARTIFACTS = ROOT / "test-artifacts"
+MAX_PAGE_BYTES = 5 * 2**20
+
+
+def _why_not():
+    if not (HTML / "index.html").is_file():
+        if os.environ.get("BOOK_BUILT") == "1":
+            pytest.fail(f"BOOK_BUILT=1 but there is no built book in {HTML}")
+        return "no built book (run `jupyter-book build .` first; .ci/run runs this test after the build)"
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "the playwright package is missing"
+    if not Path(CHROMIUM).exists():
+        return "chromium is missing (apt-get install chromium)"
+    return None
+
+
+REASON = _why_not()
+if REASON and (os.environ.get("CI") != "true" or "no built book" in REASON):
+    pytest.skip(f"book browser test skipped: {REASON}", allow_module_level=True)
+
+PAGES = sorted(p.relative_to(HTML).as_posix() for p in HTML.rglob("*.html")
+               if not {"_static", "_sources", "_images"} & set(p.relative_to(HTML).parts))
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+@pytest.fixture(scope="module")
+def site():
+    assert REASON is None, REASON
+    server = socketserver.ThreadingTCPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(HTML)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        yield browser, f"http://127.0.0.1:{server.server_address[1]}/"
+        browser.close()
+    server.shutdown()
+
+
+def _open(browser, url):
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    outside, errors = [], []
+
+    def route(r, request):
+        host = urlparse(request.url).hostname
+        if request.url.startswith(("data:", "blob:")) or host in ("127.0.0.1", "localhost"):
+            r.continue_()
+        else:
+            outside.append(request.url)
+            r.abort()
+
+    page.route("**/*", route)
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda exc: errors.append(f"page error: {exc}"))
+    page.goto(url, wait_until="load")
+    page.wait_for_timeout(300)
+    return page, outside, errors
+
+
+def test_the_book_has_pages():
+    assert "index.html" in PAGES and any(p.startswith("book/") for p in PAGES) and any(p.startswith("exercises/")
+                                                                                          for p in PAGES)
+
+
+@pytest.mark.parametrize("name", PAGES)
+def test_every_page_loads_nothing_from_outside_logs_no_error_and_fits(site, name):
+    browser, base = site
+    assert (HTML / name).stat().st_size < MAX_PAGE_BYTES, f"{name} is over 5 MB"
+    page, outside, errors = _open(browser, base + name)
+    try:
+        assert outside == [], f"{name} asked for {outside}"
+        assert errors == [], f"{name} logged {errors}"
+        overflow = page.evaluate("""() => {
+            const main = document.querySelector('main') || document.body;
+            const column = main.getBoundingClientRect().right;
+            return Array.from(main.querySelectorAll('table')).map(t => t.getBoundingClientRect().right - column)
+                        .filter(d => d > 2).length }""")
+        assert overflow == 0, f"{name}: {overflow} table(s) stick out of the column"
+        assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth + 1"), \
+            f"{name} scrolls sideways"
+        if name.startswith("exercises/"):
+            text = page.inner_text("main")
+            assert "# YOUR CODE HERE" in text, f"{name} does not show the code to fill in"
+            assert not re.search(r"\] \d+(\.\d+)?/\d+(\.\d+)? points|Total: \d", text), \
+                f"{name} shows executed check output"
+            assert "grading.run(" in text
+    except BaseException:
+        ARTIFACTS.mkdir(exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / (name.replace("/", "_") + ".png")), full_page=True)
+        raise
+    finally:
+        page.close()
+
+
+def test_search_finds_pages_when_the_book_is_served(site):
+    browser, base = site
+    page, outside, errors = _open(browser, base + "search.html?q=Smith+predictor")
+    try:
+        page.wait_for_selector("#search-results li", timeout=30_000)
+        hits = page.locator("#search-results li").count()
+        assert hits >= 2, f"search found {hits} page(s)"
+        assert outside == [] and errors == []
+    finally:
+        page.close()
