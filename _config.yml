@@ -58,7 +58,7 @@ sphinx:
     offline_book: book/_ext
   config:
     html_static_path: ["book/_static"]
-    # no widget manager or require.js from CDNs: the HTML book shows the explorers' static figures
+    # no widget manager or require.js from CDNs: the HTML book's explorers are CSS-switched grids
     nb_ipywidgets_js: {}
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true

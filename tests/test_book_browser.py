@@ -9,6 +9,7 @@ it fails instead); without Chromium or Playwright it skips, except under CI=true
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import http.server
 import os
@@ -89,6 +90,20 @@ def _open(browser, url):
     return page, outside, errors
 
 
+@contextlib.contextmanager
+def _visit(browser, url, shot):
+    """Open ``url``; yield (page, outside requests, console errors); keep a screenshot if the block fails."""
+    page, outside, errors = _open(browser, url)
+    try:
+        yield page, outside, errors
+    except BaseException:
+        ARTIFACTS.mkdir(exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / (shot.replace("/", "_") + ".png")), full_page=True)
+        raise
+    finally:
+        page.close()
+
+
 def test_the_book_has_pages():
     assert "index.html" in PAGES and any(p.startswith("book/") for p in PAGES) and any(p.startswith("exercises/")
                                                                                           for p in PAGES)
@@ -98,8 +113,7 @@ def test_the_book_has_pages():
 def test_every_page_loads_nothing_from_outside_logs_no_error_and_fits(site, name):
     browser, base = site
     assert (HTML / name).stat().st_size < MAX_PAGE_BYTES, f"{name} is over 5 MB"
-    page, outside, errors = _open(browser, base + name)
-    try:
+    with _visit(browser, base + name, name) as (page, outside, errors):
         assert outside == [], f"{name} asked for {outside}"
         assert errors == [], f"{name} logged {errors}"
         overflow = page.evaluate("""() => {
@@ -116,21 +130,59 @@ def test_every_page_loads_nothing_from_outside_logs_no_error_and_fits(site, name
             assert not re.search(r"\] \d+(\.\d+)?/\d+(\.\d+)? points|Total: \d", text), \
                 f"{name} shows executed check output"
             assert "grading.run(" in text
-    except BaseException:
-        ARTIFACTS.mkdir(exist_ok=True)
-        page.screenshot(path=str(ARTIFACTS / (name.replace("/", "_") + ".png")), full_page=True)
-        raise
-    finally:
-        page.close()
 
 
 def test_search_finds_pages_when_the_book_is_served(site):
     browser, base = site
-    page, outside, errors = _open(browser, base + "search.html?q=Smith+predictor")
-    try:
+    with _visit(browser, base + "search.html?q=Smith+predictor", "search") as (page, outside, errors):
         page.wait_for_selector("#search-results li", timeout=30_000)
         hits = page.locator("#search-results li").count()
         assert hits >= 2, f"search found {hits} page(s)"
         assert outside == [] and errors == []
-    finally:
-        page.close()
+
+
+def _explorer_pages():
+    return [name for name in PAGES if "dtx-explorer" in (HTML / name).read_text(encoding="utf-8")]
+
+
+def test_lessons_have_explorers_that_work_without_a_kernel():
+    assert {"book/dead_time/judging.html", "book/dtc/smith.html", "book/mpc/gpc.html"} <= set(_explorer_pages())
+
+
+@pytest.mark.parametrize("name", _explorer_pages())
+def test_moving_a_control_changes_the_figure_and_the_readout(site, name):
+    browser, base = site
+    with _visit(browser, base + name, name + "-explorer") as (page, outside, errors):
+        for explorer in page.locator(".dtx-explorer").all():
+            visible = explorer.locator(".dtx-state:visible")
+            assert visible.count() == 1
+            before = (visible.get_attribute("data-setting"), visible.locator("img").get_attribute("src"),
+                      visible.locator(".dtx-readout").inner_text())
+            params = explorer.locator(".dtx-param")
+            for i in range(params.count()):
+                params.nth(i).locator("label").last.click()
+            assert visible.count() == 1
+            after = (visible.get_attribute("data-setting"), visible.locator("img").get_attribute("src"),
+                     visible.locator(".dtx-readout").inner_text())
+            assert after[0] != before[0] and after[1] != before[1], f"{name}: the figure did not change"
+            assert after[2] and after[2] != before[2], f"{name}: the readout did not change"
+        assert outside == [] and errors == []
+
+
+def test_the_dead_time_explorer_shows_what_the_library_computes(site):
+    """A PI on e^{-Ls}/(s + 1): the readout of each setting clicked is the margins the library computes."""
+    import control
+
+    import deadtime as dt
+    from deadtime.widgets import margins_readout
+
+    browser, base = site
+    with _visit(browser, base + "book/dead_time/judging.html", "judging-readouts") as (page, _, _):
+        explorer = page.locator("#judging-dead-time")
+        for L_index, Kc_index in ((0, 0), (3, 2), (5, 1)):
+            explorer.locator(f'label[for="judging-dead-time-p0-{L_index}"]').click()
+            explorer.locator(f'label[for="judging-dead-time-p1-{Kc_index}"]').click()
+            L, Kc = [0.25, 0.5, 0.75, 1.0, 1.25, 1.5][L_index], [0.5, 1.0, 1.5][Kc_index]
+            m = dt.margins(control.tf([Kc * 1.0, Kc], [1.0, 0.0]), dt.fopdt(1.0, 1.0, L))
+            shown = explorer.locator(".dtx-state:visible .dtx-readout").inner_text()
+            assert shown == margins_readout(m), (L, Kc, shown)

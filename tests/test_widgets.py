@@ -136,3 +136,33 @@ def test_csg_figure_draws_the_polygon_and_both_answers():
     plt.close("all")
     box = csg_explorer()
     assert [w.description for w in box.children[0].children] == ["du_UC(k)", "du_UC(k+1)"]
+
+
+def test_grid_explorer_draws_every_setting_and_switches_by_css_alone():
+    import re
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from deadtime.widgets import grid_explorer, margins_readout, sampling_figure
+
+    calls = []
+
+    def draw(**kw):
+        calls.append(kw)
+        return sampling_figure(**kw)
+
+    html = grid_explorer(draw, {"L": [0.6, 1.05], "Ts": [0.1, 0.3, 0.5]}, start={"Ts": 0.3},
+                         readout=lambda G, s: f"d = {G.d}", name="t").data
+    assert len(calls) == 6 and {(c["L"], c["Ts"]) for c in calls} == {(a, b) for a in (0.6, 1.05) for b in (0.1, 0.3, 0.5)}
+    assert html.count("data-setting=") == 6 and "<script" not in html and "http" not in html
+    checked = re.findall(r'id="(t-p\d-\d)" checked', html)
+    assert checked == ["t-p0-0", "t-p1-1"]                       # L = 0.6 and the start Ts = 0.3
+    assert "#t > .dtx-p0-1:checked ~ .dtx-p1-2:checked ~ .dtx-states .dtx-s-1-2 {display: block;}" in html
+    import deadtime as dt
+    assert f"d = {dt.c2d(dt.fopdt(1.0, 1.0, 1.05), 0.5).d}" in html
+    with pytest.raises(ValueError, match="too large"):
+        grid_explorer(draw, {"L": list(range(13))})
+    with pytest.raises(ValueError, match="start"):
+        grid_explorer(draw, {"L": [0.6]}, start={"L": 0.7})
+    assert margins_readout(dt.margins(5.0, "exp(-s)/(s+1)")) == "unstable loop"

@@ -6,8 +6,8 @@
 * ``book.css`` (wide tables scroll inside their own box instead of widening the page) is added.
 
 The widget manager and require.js that myst-nb would load from CDNs are switched off in _config.yml
-(``nb_ipywidgets_js: {}``): the HTML book shows the explorers' static figures, and their live widgets
-belong to JupyterLab.
+(``nb_ipywidgets_js: {}``): the HTML book shows the explorers as grids of figures switched by CSS
+(``deadtime.widgets.grid_explorer``), and their live widgets belong to JupyterLab.
 """
 
 from __future__ import annotations

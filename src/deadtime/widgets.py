@@ -9,6 +9,8 @@ imports it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .controller import LinearController
@@ -27,7 +29,7 @@ from .simulate import label_time_axes, shade_active, simulate
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
            "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer",
            "antiwindup_figure", "antiwindup_explorer", "mapping_figure", "mapping_explorer",
-           "csg_figure", "csg_explorer"]
+           "csg_figure", "csg_explorer", "grid_explorer", "margins_readout"]
 
 
 def _pi(Kc, Ti):
@@ -1327,3 +1329,158 @@ def csg_explorer(du_uc=(0.81, -2.83), u_prev=0.74):
 
     out = ipw.interactive_output(draw, {"a": s0, "b": s1, "u": su, "transformed": tr})
     return ipw.VBox([ipw.HBox([s0, s1]), ipw.HBox([su, tr]), out])
+
+
+# --------------------------------------------------------------------------
+# explorers for the HTML book: a grid computed at build time, switched by CSS
+# --------------------------------------------------------------------------
+
+_GRID_COUNTER = [0]
+
+
+def grid_explorer(draw, grid, *, readout=None, fixed=None, start=None, dpi=72, name=None):
+    """An explorer that works without a kernel: every setting of a small grid drawn in advance.
+
+    The HTML book has no kernel, so an ipywidgets explorer cannot re-plot
+    there. This draws ``draw(**setting)`` for every combination of the
+    values in ``grid`` when the lesson is executed (the book's build), and
+    returns one HTML block whose buttons switch between the drawings. The
+    switching is plain CSS (radio inputs and ``:checked`` selectors): no
+    script, nothing loaded from outside, and every button changes the
+    figure and the readout to what the library computed for that setting.
+    Keep the grid small: each setting is one PNG of about 40-60 kB.
+
+    Parameters
+    ----------
+    draw : callable
+        A ``*_figure`` function of this module (or any function that draws
+        on new matplotlib axes and returns ``(axes, info)``).
+    grid : dict of str to sequence
+        Parameter name -> the values offered, in the order of the buttons
+        (at most 12 per parameter, at most 60 settings in all).
+    readout : callable, optional
+        ``readout(info, setting) -> str``: the text under the figure for a
+        setting (e.g. its margins); default none.
+    fixed : dict, optional
+        Further keyword arguments passed to ``draw`` for every setting.
+    start : dict, optional
+        The setting shown first (parameter name -> one of its values);
+        default the first value of each parameter.
+    dpi : int, optional
+        Resolution of the drawings (default 72).
+    name : str, optional
+        A stable id for the block (default: numbered in order).
+
+    Returns
+    -------
+    IPython.display.HTML
+        Displayed as the explorer; ``.data`` is the HTML text.
+
+    Raises
+    ------
+    ValueError
+        For an empty grid or one that is too large.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> html = grid_explorer(sampling_figure, {"Ts": [0.3, 0.5]},
+    ...                      readout=lambda G, s: f"d = {G.d}").data
+    >>> html.count("data-setting="), "d = 3" in html
+    (2, True)
+    """
+    import base64
+    import html as _html
+    import io
+    import itertools
+
+    import matplotlib.pyplot as plt
+    from IPython.display import HTML
+
+    names = list(grid)
+    values = [list(grid[n]) for n in names]
+    if not names or any(not v for v in values):
+        raise ValueError("grid must give at least one value for at least one parameter")
+    if any(len(v) > 12 for v in values) or math.prod(len(v) for v in values) > 60:
+        raise ValueError("grid is too large for a page: at most 12 values per parameter and 60 settings")
+    fixed = dict(fixed or {})
+    first = [0] * len(names)
+    for n, v in (start or {}).items():
+        if n not in grid or v not in values[names.index(n)]:
+            raise ValueError(f"start: {n} = {v!r} is not a value of the grid")
+        first[names.index(n)] = values[names.index(n)].index(v)
+    if name is None:
+        _GRID_COUNTER[0] += 1
+        name = f"dtx{_GRID_COUNTER[0]}"
+    uid = "".join(ch if ch.isalnum() else "-" for ch in str(name))
+    states, rules = [], []
+    for combo in itertools.product(*[range(len(v)) for v in values]):
+        setting = {n: values[i][j] for i, (n, j) in enumerate(zip(names, combo))}
+        out = draw(**fixed, **setting)
+        drawn = out[0] if isinstance(out, tuple) else out
+        ax0 = drawn[0] if isinstance(drawn, (list, tuple, np.ndarray)) else drawn
+        fig = ax0.figure
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+        plt.close(fig)
+        info = out[1] if isinstance(out, tuple) and len(out) > 1 else None
+        text = readout(info, setting) if readout is not None else ""
+        key = "-".join(str(j) for j in combo)
+        label = ", ".join(f"{n} = {v:g}" if isinstance(v, (int, float)) else f"{n} = {v}" for n, v in setting.items())
+        states.append(f'<div class="dtx-state dtx-s-{key}" data-setting="{_html.escape(label)}">'
+                      f'<img alt="{_html.escape(label)}" src="data:image/png;base64,'
+                      f'{base64.b64encode(buf.getvalue()).decode()}"/>'
+                      f'<p class="dtx-readout">{_html.escape(text)}</p></div>')
+        checked = f"#{uid} > " + "".join(f".dtx-p{i}-{j}:checked ~ " for i, j in enumerate(combo))
+        rules.append(f"{checked}.dtx-states .dtx-s-{key} {{display: block;}}")
+    inputs, controls = [], []
+    for i, (n, vals) in enumerate(zip(names, values)):
+        buttons = []
+        for j, v in enumerate(vals):
+            iid = f"{uid}-p{i}-{j}"
+            inputs.append(f'<input type="radio" class="dtx-p{i}-{j}" name="{uid}-p{i}" id="{iid}"'
+                          f'{" checked" if j == first[i] else ""}/>')
+            buttons.append(f'<label for="{iid}">{_html.escape(f"{v:g}" if isinstance(v, (int, float)) else str(v))}'
+                           "</label>")
+            rules.append(f'#{uid} > .dtx-p{i}-{j}:checked ~ .dtx-controls label[for="{iid}"] '
+                         "{background: #1f6fb2; color: white;}")
+        controls.append(f'<div class="dtx-param"><span class="dtx-name">{_html.escape(n)}</span> {"".join(buttons)}</div>')
+    style = (f"#{uid} > input {{position: absolute; opacity: 0; pointer-events: none;}}"
+             f"#{uid} .dtx-state {{display: none;}}"
+             f"#{uid} .dtx-controls label {{display: inline-block; padding: 2px 8px; margin: 2px; border: 1px solid #999;"
+             " border-radius: 4px; cursor: pointer; font-size: 0.85em;}"
+             f"#{uid} .dtx-name {{display: inline-block; min-width: 5em; font-weight: bold;}}"
+             f"#{uid} .dtx-state img {{max-width: 100%;}}"
+             f"#{uid} .dtx-readout {{font-family: monospace; margin: 0.2em 0 0 0;}}" + "".join(rules))
+    body = (f'<div class="dtx-explorer" id="{uid}"><style>{style}</style>{"".join(inputs)}'
+            f'<div class="dtx-controls">{"".join(controls)}</div>'
+            f'<div class="dtx-states">{"".join(states)}</div></div>')
+    return HTML(body)
+
+
+def margins_readout(m, setting=None) -> str:
+    """The readout of the margin explorers: ``PM = 45.0 deg, DM = 0.91 s, Ms = 1.87`` (or unstable).
+
+    Parameters
+    ----------
+    m : Margins or dict
+        Margins, or ``{"PID": Margins, "FSP": Margins}`` (each given in turn).
+    setting : dict, optional
+        Ignored (the signature :func:`grid_explorer` calls).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> import deadtime as dt
+    >>> margins_readout(dt.margins(1.0, "exp(-0.5*s)/s"))
+    'PM = 61.4 deg, DM = 1.07 s, Ms = 1.59'
+    """
+    if isinstance(m, dict):
+        return "; ".join(f"{k}: {margins_readout(v)}" for k, v in m.items())
+    if m.stable is False:
+        return "unstable loop"
+    return f"PM = {m.PM:.1f} deg, DM = {m.DM:.2f} s, Ms = {m.Ms:.2f}"
