@@ -146,7 +146,9 @@ def _explorer_pages():
 
 
 def test_lessons_have_explorers_that_work_without_a_kernel():
-    assert {"book/dead_time/judging.html", "book/dtc/smith.html", "book/mpc/gpc.html"} <= set(_explorer_pages())
+    lessons = {"dead_time/judging", "dead_time/models", "dtc/smith", "dtc/pid_from_fsp", "mpc/gpc",
+               "constraints/antiwindup", "constraints/mapping", "csg/csg"}
+    assert {f"book/{n}.html" for n in lessons} <= set(_explorer_pages())
 
 
 @pytest.mark.parametrize("name", _explorer_pages())
