@@ -46,8 +46,16 @@ html:
   use_issues_button: false
   home_page_in_navbar: true
 
+# Launch buttons appear once the course has a public home: set the repository's url (and, for
+# Binder or a JupyterHub, their address) here, in this one place. Binder builds from the root's
+# requirements.txt, which installs the package too (-e .). See book/instructors.md.
+# repository:
+#   url: https://github.com/<you>/deadtime
+#   branch: main
 launch_buttons:
   notebook_interface: jupyterlab
+  # binderhub_url: https://mybinder.org
+  # jupyterhub_url: https://your-hub.example.org
 
 sphinx:
   # MathJax served from the book itself, so formulas render offline too; offline_book (book/_ext):

@@ -129,7 +129,7 @@ def test_every_page_loads_nothing_from_outside_logs_no_error_and_fits(site, name
             assert "# YOUR CODE HERE" in text, f"{name} does not show the code to fill in"
             assert not re.search(r"\] \d+(\.\d+)?/\d+(\.\d+)? points|Total: \d", text), \
                 f"{name} shows executed check output"
-            assert "grading.run(" in text
+            assert "grading.run(" in text and "How to work on it" in text
 
 
 def test_search_finds_pages_when_the_book_is_served(site):
