@@ -15,6 +15,7 @@ exclude_patterns:
   - src
   - tests
   - bench
+  - tools
   - apps
   - test-artifacts
   - .ci
@@ -48,7 +49,8 @@ html:
 
 # Launch buttons appear once the course has a public home: set the repository's url (and, for
 # Binder or a JupyterHub, their address) here, in this one place. Binder builds from the root's
-# requirements.txt, which installs the package too (-e .). See book/instructors.md.
+# requirements.txt, which installs the package too (-e .); after setting the url, run
+# `python tools/book_home.py` (each lesson's Colab install cell). See book/instructors.md.
 # repository:
 #   url: https://github.com/<you>/deadtime
 #   branch: main

@@ -48,3 +48,33 @@ def test_build_excludes_environments_and_caches():
     for pattern in ("_build", ".venv", "venv", "**/.ipynb_checkpoints", "exercises/solutions", "src", "tests"):
         assert pattern in excluded, pattern
     assert cfg["sphinx"]["config"]["nb_execution_raise_on_error"] is True
+
+
+def test_every_lesson_starts_with_the_install_cell_of_config_yml():
+    """The Colab install cell: in step with _config.yml, hidden from the book, skipped where the package is."""
+    import importlib.util
+    import sys
+
+    from IPython.core.inputtransformer2 import TransformerManager
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        import book_home
+    finally:
+        sys.path.pop(0)
+    assert book_home.sync(check=True) == [], "run python tools/book_home.py"
+    import nbformat
+
+    for path in book_home.lessons():
+        first = nbformat.read(path, as_version=4).cells[0]
+        assert {"colab-install", "remove-cell"} <= set(first.metadata["tags"]), path
+    with_url = book_home.install_cell_source("https://github.com/someone/deadtime")
+    assert '%pip install -q "deadtime @ git+https://github.com/someone/deadtime"' in with_url
+    # here the package is present: the cell, as IPython runs it, installs nothing and raises nothing
+    assert importlib.util.find_spec("deadtime") is not None
+    for source in (with_url, book_home.install_cell_source(None)):
+        code = TransformerManager().transform_cell(source)
+        calls = []
+        exec(compile(code, "<install cell>", "exec"),
+             {"get_ipython": lambda: type("IP", (), {"run_line_magic": lambda self, *a: calls.append(a)})()})
+        assert calls == []
