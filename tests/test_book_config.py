@@ -78,3 +78,29 @@ def test_every_lesson_starts_with_the_install_cell_of_config_yml():
         exec(compile(code, "<install cell>", "exec"),
              {"get_ipython": lambda: type("IP", (), {"run_line_magic": lambda self, *a: calls.append(a)})()})
         assert calls == []
+
+
+def test_launch_links_once_the_book_has_a_home(tmp_path):
+    """With repository.url and the launch URLs set in _config.yml, the lesson pages link to Binder and Colab."""
+    import re
+    import subprocess
+    import sys
+
+    cfg = yaml.safe_load((ROOT / "_config.yml").read_text(encoding="utf-8"))
+    cfg["repository"] = {"url": "https://github.com/someone/deadtime", "branch": "main"}
+    cfg["launch_buttons"].update({"binderhub_url": "https://mybinder.org",
+                                  "colab_url": "https://colab.research.google.com"})
+    cfg["execute"]["execute_notebooks"] = "off"                  # the links do not need the outputs
+    cfg["sphinx"]["local_extensions"] = {"offline_book": str(ROOT / "book" / "_ext")}
+    cfg["sphinx"]["config"]["html_static_path"] = [str(ROOT / "book" / "_static")]
+    config = tmp_path / "_config.yml"
+    config.write_text(yaml.safe_dump(cfg), encoding="utf-8")
+    subprocess.run([sys.executable, "-c", "from jupyter_book.cli.main import main; main()", "build", str(ROOT),
+                    "--config", str(config),
+                    "--path-output", str(tmp_path / "out")], check=True, capture_output=True, timeout=600)
+    page = (tmp_path / "out" / "_build" / "html" / "book" / "dead_time" / "judging.html").read_text(encoding="utf-8")
+    links = set(re.findall(r'href="(https://(?:mybinder|colab)[^"]+)"', page))
+    assert links == {
+        "https://mybinder.org/v2/gh/someone/deadtime/main?urlpath=lab/tree/book/dead_time/judging.ipynb",
+        "https://colab.research.google.com/github/someone/deadtime/blob/main/book/dead_time/judging.ipynb",
+    }
