@@ -422,7 +422,7 @@ def test_the_student_is_seen_through_observations(capsys):
     opaque = s.value("box")
     with pytest.raises(AssertionError, match="`box` should be a number, got Box"):
         grading.expect_type(opaque, float, name="box")
-    assert s.eval("f(2.0)[1].sum()") == 3
+    assert s.evaluate("f(2.0)[1].sum()") == 3
 
 
 def test_observations_are_only_data():
@@ -1071,3 +1071,13 @@ def test_a_hostile_class_gets_exactly_what_it_earned(course, tmp_path):
     assert "could not be observed" in msg[("forges-observations", "ex2-gain")]
     assert subprocess.run(["pgrep", "-f", f"sleep {os.getpid()}.777"], capture_output=True).returncode == 1
     print(f"hostile class graded in {elapsed:.0f} s")
+
+
+def test_observation_expressions_are_walked_not_evaluated():
+    from deadtime.grading.observe import evaluate
+
+    ns = {"np": np, "box": {"a": [1, 2, 3]}}
+    assert evaluate("box['a'][-1]", ns) == 3 and evaluate("np.zeros((2, 3)).shape", ns) == (2, 3)
+    for bad in ("__import__('os')", "box.__class__", "1 + 1", "(lambda: 1)()", "[x for x in box]", "np.sum(*box)"):
+        with pytest.raises((ValueError, NameError)):
+            evaluate(bad, ns)

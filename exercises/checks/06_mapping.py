@@ -80,7 +80,7 @@ def _check_pid_cm(student):
         raise grading.ExpectationFailed(f"`pid_er_cm(9)` should return a controller (what pid.controller(...) "
                                         f"returns), got {type(c).__name__}", "type")
     ref = _reference_run(9)
-    grading.expect_array(student.eval("run(pid_er_cm(9)).u_applied"), ref.u_applied, atol=1e-9,
+    grading.expect_array(student.evaluate("run(pid_er_cm(9)).u_applied"), ref.u_applied, atol=1e-9,
                          name="the applied control with N = 9")
-    grading.expect_close(student.eval("run(pid_er_cm(9)).y.max()"), ref.y.max(), atol=1e-9,
+    grading.expect_close(student.evaluate("run(pid_er_cm(9)).y.max()"), ref.y.max(), atol=1e-9,
                          name="the largest output with N = 9")

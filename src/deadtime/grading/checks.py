@@ -19,7 +19,7 @@ The test may take any of three parameters, by name:
 
 ``student``
     a :class:`Student`: :meth:`Student.value`, :meth:`Student.call`,
-    :meth:`Student.function`, :meth:`Student.eval`.
+    :meth:`Student.function`, :meth:`Student.evaluate`.
 ``rng``
     a :class:`numpy.random.Generator` for inputs that vary.  The grader seeds
     it per grading run, so hard-coded answers fail; in a notebook it is seeded
@@ -85,6 +85,7 @@ import numpy as np
 
 from .guard import out_of_reach, resolve
 from .observe import Opaque, decode, encode
+from .observe import evaluate as evaluate_expression
 
 __all__ = [
     "CheckResult",
@@ -441,12 +442,12 @@ class Student:
 
         Parameters
         ----------
-        kind : {"value", "call", "eval"}
+        kind : {"value", "call", "evaluate"}
             The value of the variable ``target``; the result of calling the
             function ``target`` with ``args`` and ``kwargs``; or the value of
             the expression ``target``.
         target : str
-            A name, or (``"eval"``) an expression written by the check.
+            A name, or (``"evaluate"``) an expression written by the check.
         args : tuple, optional
             Positional arguments of the call.
         kwargs : dict, optional
@@ -519,12 +520,12 @@ class Student:
         proxy.__name__ = name
         return proxy
 
-    def eval(self, expression: str) -> Any:
+    def evaluate(self, expression: str) -> Any:
         """The value of ``expression`` evaluated in the student's namespace.
 
         For answers that are objects (a controller, a simulation result):
         ask for the numbers derived from them, e.g.
-        ``student.eval("run(pid_er_cm(9)).u_applied")``.  The expression is
+        ``student.evaluate("run(pid_er_cm(9)).u_applied")``.  The expression is
         the check's text, never the student's.
 
         Parameters
@@ -537,7 +538,7 @@ class Student:
         object
             Its decoded value.
         """
-        return self.observe("eval", expression)
+        return self.observe("evaluate", expression)
 
 
 class LocalStudent(Student):
@@ -563,7 +564,7 @@ class LocalStudent(Student):
     >>> s = LocalStudent({"np": np, "f": lambda x: np.sqrt(x)})
     >>> s.call("f", 4.0)
     2.0
-    >>> s.eval("np.arange(3)")
+    >>> s.evaluate("np.arange(3)")
     array([0, 1, 2])
     >>> try:
     ...     s.value("g")
@@ -581,7 +582,7 @@ class LocalStudent(Student):
 
         Parameters
         ----------
-        kind : {"value", "call", "eval"}
+        kind : {"value", "call", "evaluate"}
             What to observe.
         target : str
             A name or an expression.
@@ -596,8 +597,8 @@ class LocalStudent(Student):
             The decoded value.
         """
         kwargs = dict(kwargs or {})
-        if kind not in ("value", "call", "eval"):
-            raise ValueError(f"kind must be 'value', 'call' or 'eval', got {kind!r}")
+        if kind not in ("value", "call", "evaluate"):
+            raise ValueError(f"kind must be 'value', 'call' or 'evaluate', got {kind!r}")
         what = describe_call(target, args, kwargs) if kind == "call" else target
         if kind in ("value", "call") and target not in self.namespace:
             raise StudentError(target, "")
@@ -611,7 +612,7 @@ class LocalStudent(Student):
                     args, kwargs = pickle.loads(pickle.dumps((tuple(args), kwargs)))
                     value = self.namespace[target](*args, **kwargs)
                 else:
-                    value = eval(target, self.namespace)  # noqa: S307 - the check's own expression
+                    value = evaluate_expression(target, self.namespace)   # names, attributes, calls: never eval
                 data = encode(value)
         except (KeyboardInterrupt, _CheckTimeout):
             raise

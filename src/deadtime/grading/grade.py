@@ -606,7 +606,7 @@ _OBSERVE_TEMPLATE = '''\
 def __deadtime_observe():
     import base64, json, pickle
     from IPython.display import display
-    from deadtime.grading.observe import encode
+    from deadtime.grading.observe import encode, evaluate
     kind, target, args, kwargs, library = pickle.loads(base64.b64decode({request!r}))
     guard = {{"__name__": "deadtime_guard"}}
     exec({guard!r}, guard)
@@ -621,7 +621,7 @@ def __deadtime_observe():
                 elif kind == "call":
                     value = space[target](*args, **kwargs)
                 else:
-                    value = eval(target, space)
+                    value = evaluate(target, space)
                 out = {{"ok": encode(value)}}
     except BaseException as exc:
         text = str(exc).strip()
@@ -808,7 +808,7 @@ class KernelSession:
 
         Parameters
         ----------
-        kind : {"value", "call", "eval"}
+        kind : {"value", "call", "evaluate"}
             See :meth:`deadtime.grading.checks.Student.observe`.
         target : str
             A name, or an expression written by the check.
@@ -905,7 +905,7 @@ class RemoteStudent(Student):
 
         Parameters
         ----------
-        kind : {"value", "call", "eval"}
+        kind : {"value", "call", "evaluate"}
             What to observe.
         target : str
             A name or an expression.

@@ -13,7 +13,7 @@ compared.
 Anything else (a controller object, a figure...) is sent as an
 :class:`Opaque` value that only knows its type name and a short ``repr``:
 a check that needs more than that asks the kernel for a derived value
-(e.g. ``student.eval("run(c).u_applied")``).
+(e.g. ``student.evaluate("run(c).u_applied")``, read by :func:`evaluate`, never by ``eval``).
 
 The same round trip is made when a student runs a check in JupyterLab, so a
 check sees exactly the same values in both places.
@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Opaque", "encode", "decode", "MAX_ELEMENTS"]
+__all__ = ["Opaque", "encode", "decode", "evaluate", "MAX_ELEMENTS"]
 
 #: Most numbers (array elements and scalars together) one observation may hold.
 MAX_ELEMENTS = 2_000_000
@@ -280,3 +280,80 @@ def _decode(data: Any, budget: _Budget, depth: int) -> Any:
             raise ValueError("not an observation: bad opaque value")
         return Opaque(name[:_MAX_REPR], v[:_MAX_REPR])
     raise ValueError(f"not an observation: unknown tag {tag!r}")
+
+
+
+def evaluate(expression: str, namespace: dict) -> Any:
+    """Evaluate a check's observation expression without ``eval``: names, attributes, calls, indexing, literals.
+
+    A check that needs a number derived from an object the student built
+    writes it as an expression, e.g. ``"run(pid_er_cm(9)).u_applied"``.
+    This walks the expression's syntax tree and allows only names looked up
+    in ``namespace``, attribute access (no names starting with ``_``), calls
+    with such arguments, indexing and slicing, numbers, strings, tuples and
+    lists, and a leading minus. Anything else (operators, lambdas,
+    comprehensions, ``__dunder__`` attributes) is refused, so no text is
+    ever handed to Python's ``eval``.
+
+    Parameters
+    ----------
+    expression : str
+        The expression, written by the check.
+    namespace : dict
+        The notebook's globals.
+
+    Returns
+    -------
+    object
+        Its value.
+
+    Raises
+    ------
+    ValueError
+        For syntax that is not allowed.
+    NameError
+        For a name that is not in ``namespace``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from deadtime.grading.observe import evaluate
+    >>> int(evaluate("np.arange(5)[1:3].sum()", {"np": np}))
+    3
+    >>> evaluate("x.__class__", {"x": 1})
+    Traceback (most recent call last):
+        ...
+    ValueError: not allowed in an observation: the attribute '__class__'
+    """
+    import ast
+
+    tree = ast.parse(str(expression), mode="eval")
+
+    def walk(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float, complex, str, bool, type(None))):
+            return node.value
+        if isinstance(node, ast.Name):
+            if node.id not in namespace:
+                raise NameError(f"name {node.id!r} is not defined")
+            return namespace[node.id]
+        if isinstance(node, ast.Attribute):
+            if node.attr.startswith("_"):
+                raise ValueError(f"not allowed in an observation: the attribute {node.attr!r}")
+            return getattr(walk(node.value), node.attr)
+        if isinstance(node, ast.Call):
+            if any(isinstance(a, ast.Starred) for a in node.args) or any(k.arg is None for k in node.keywords):
+                raise ValueError("not allowed in an observation: *args or **kwargs")
+            return walk(node.func)(*[walk(a) for a in node.args], **{k.arg: walk(k.value) for k in node.keywords})
+        if isinstance(node, ast.Subscript):
+            return walk(node.value)[walk(node.slice)]
+        if isinstance(node, ast.Slice):
+            return slice(*(None if part is None else walk(part) for part in (node.lower, node.upper, node.step)))
+        if isinstance(node, (ast.Tuple, ast.List)):
+            items = [walk(e) for e in node.elts]
+            return tuple(items) if isinstance(node, ast.Tuple) else items
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            value = walk(node.operand)
+            return -value if isinstance(node.op, ast.USub) else +value
+        raise ValueError(f"not allowed in an observation: {type(node).__name__}")
+
+    return walk(tree.body)
