@@ -133,3 +133,123 @@ def _check_noise(student):
             f"best = {best!r}, but that is not the scheme with the smallest mean error",
             hint='compare mean_error(scheme, range(3)) for "IA", "BC" and "ER" and keep the smallest '
                  "(min(..., key=...)).")
+
+
+# cell 05-antiwindup-23
+_BC_LIBRARY = ["deadtime.antiwindup.BackCalculationPID", "deadtime.antiwindup.ControlPath",
+               "deadtime.LinearController"]
+
+
+def _bc_triple(res, call):
+    """The student's (u, ui, ud) as three floats, or a failure about the form of what bc_step returned."""
+    if res is None or (isinstance(res, tuple) and res and all(v is None for v in res)):
+        raise grading.ExpectationFailed(f"`{call}` returned None: write the function's body", "missing",
+                                        hint="every path of bc_step must end with return u, ui, ud")
+    grading.expect_type(res, tuple, name=call, hint="return the three numbers as a tuple: return u, ui, ud")
+    if len(res) != 3:
+        raise grading.ExpectationFailed(f"`{call}` returned {len(res)} values; it should return (u, ui, ud)",
+                                        "shape")
+    for v, part in zip(res, ("u", "ui", "ud")):
+        if v is None:
+            raise grading.ExpectationFailed(f"`{call}` returned None as {part}", "missing")
+        grading.expect_type(v, float, name=f"the {part} returned by {call}")
+    return tuple(float(v) for v in res)
+
+
+def _bc_loop(student, gains, Tt, lo, hi, r, plant, n):
+    """bc_step and the library's BackCalculationPID, each in its own closed loop on the plant
+    y(k) = p y(k-1) + K (1 - p) u(k-1-d); stops at the first sample where they differ."""
+    Kp, Ki, Kd, Tf = (float(gains[k]) for k in ("Kp", "Ki", "Kd", "Tf"))
+    K, p, d = plant
+    law = dt.antiwindup.BackCalculationPID(Kp, Ki, Kd, Tf, Ts=Ts, Tt=Tt, method="backward")
+    ys = yl = 0.0
+    us_hist, ul_hist = [0.0] * (d + 1), [0.0] * (d + 1)        # u(k-1), ..., u(k-1-d)
+    e_prev, ui, ud = 0.0, 0.0, 0.0
+    for k in range(n):
+        if k:
+            ys = p * ys + K * (1 - p) * us_hist[d]
+            yl = p * yl + K * (1 - p) * ul_hist[d]
+        rk = r(k)
+        e = rk - ys
+        call = (f"bc_step({e:.4g}, {e_prev:.4g}, {ui:.4g}, {ud:.4g}, {Kp:.4g}, {Ki:.4g}, {Kd:.4g}, {Tf:.4g}, "
+                f"{Ts:g}, {Tt:.4g}, {lo:.4g}, {hi:.4g})")
+        u_s, ui_s, ud_s = _bc_triple(student.call("bc_step", e, e_prev, ui, ud, Kp, Ki, Kd, Tf, Ts, Tt, lo, hi), call)
+        u_l = law.compute(rk - yl)
+        u_lr = min(max(u_l, lo), hi)
+        law.correct(u_lr)
+        for got, ref, part in ((u_s, u_lr, "u"), (ui_s, law.u_i, "ui"), (ud_s, law.u_d, "ud")):
+            if not np.isclose(got, ref, rtol=1e-9, atol=1e-9):
+                where = ("the control is saturated here (Algorithm 1, lines 6-9, and eq. 2.57)" if u_lr != u_l else
+                         "the control is inside its limits here (eqs. 2.53-2.56)")
+                raise grading.ExpectationFailed(
+                    f"at sample {k} of the closed loop {call} gives {part} = {got:.6g}, but the back-calculation "
+                    f"PID gives {ref:.6g}; {where}.")
+        e_prev, ui, ud = e, ui_s, ud_s
+        us_hist = [u_s] + us_hist[:-1]
+        ul_hist = [u_lr] + ul_hist[:-1]
+
+
+@grading.check("ex5-bc", points=2, library=_BC_LIBRARY,
+               hint="u_i*(k) = u_i(k-1) + [K_i e(k) + (u_r(k) - u(k))/T_t] T_s, with the T_s that line 8 of "
+                    "Algorithm 1 drops (see the errata page).")
+def _check_bc(student):
+    # 40 samples (40 calls): a step of 0.5 that saturates at u_max = 0.6, then back to 0, which saturates at 0
+    _bc_loop(student, par, 0.68, 0.0, 0.6, lambda k: 0.5 if k < 30 else 0.0, (0.9, 0.9, 2), 40)
+
+
+# cell 05-antiwindup-28
+_RG_LIBRARY = ["deadtime.LinearController", "deadtime.antiwindup.AntiWindupLaw", "deadtime.antiwindup.ControlPath",
+               "deadtime.antiwindup.ReferenceFilter"]
+
+
+def _rg_triple(res, call):
+    """The student's (u, r_star, state), u and r_star as floats, or a failure about their form."""
+    if res is None or (isinstance(res, tuple) and len(res) == 3 and res[0] is None and res[1] is None):
+        raise grading.ExpectationFailed(f"`{call}` returned None: write the function's body", "missing",
+                                        hint="every path of rg_step must end with return u, r_star, state")
+    grading.expect_type(res, tuple, name=call, hint="return the three results as a tuple: return u, r_star, state")
+    if len(res) != 3:
+        raise grading.ExpectationFailed(f"`{call}` returned {len(res)} values; it should return (u, r_star, state)",
+                                        "shape")
+    for v, part in zip(res[:2], ("u", "r_star")):
+        if v is None:
+            raise grading.ExpectationFailed(f"`{call}` returned None as {part}", "missing")
+        grading.expect_type(v, float, name=f"the {part} returned by {call}")
+    return float(res[0]), float(res[1]), res[2]
+
+
+def _rg_loop(student, b, a, F, lo, hi, r, plant, n):
+    """rg_step and the library's reference governor, each in its own closed loop on the plant
+    y(k) = p y(k-1) + K (1 - p) u(k-1-d); stops at the first sample where they differ."""
+    K, p, d = plant
+    lib = dt.LinearController((b, a), Ts=Ts, F=F, antiwindup="RG", limits=dt.Limits(u=(lo, hi)))
+    ys = yl = 0.0
+    us_hist, ul_hist = [0.0] * (d + 1), [0.0] * (d + 1)
+    state = None
+    for k in range(n):
+        if k:
+            ys = p * ys + K * (1 - p) * us_hist[d]
+            yl = p * yl + K * (1 - p) * ul_hist[d]
+        rk = r(k)
+        call = f"rg_step(b, a, F, state, {rk:.4g}, {ys:.4g}, {lo:.4g}, {hi:.4g}) at sample {k}"
+        u_s, r_s, state = _rg_triple(student.call("rg_step", b, a, F, state, rk, ys, lo, hi), call)
+        u_l = lib.compute(rk, yl)
+        lib.update(u_l)
+        for got, ref, part in ((u_s, u_l, "u"), (r_s, lib.path.r_governed, "r_star")):
+            if not np.isclose(got, ref, rtol=1e-9, atol=1e-9):
+                where = ("the control is on a limit here, so the governor changes the reference (eq. 2.73)"
+                         if lib.path.active_limit else
+                         "the control is inside its limits here: r_star = r, and u is eq. (2.70) with the stored "
+                         "values")
+                raise grading.ExpectationFailed(
+                    f"{call} gives {part} = {got:.6g}, but the reference governor gives {ref:.6g}; {where}.")
+        us_hist = [u_s] + us_hist[:-1]
+        ul_hist = [u_l] + ul_hist[:-1]
+
+
+@grading.check("ex6-rg", points=2, library=_RG_LIBRARY,
+               hint="the governed reference enters F: the filter's stored input becomes r* and its stored output "
+                    "r_f* = y + (u_r - u_aux)/b_c0 (eq. 2.73).")
+def _check_rg(student):
+    # 40 samples (40 calls): a step of 0.5 that saturates at u_max = 0.6, then back to 0, which saturates at 0
+    _rg_loop(student, b_pid, a_pid, F_pid, 0.0, 0.6, lambda k: 0.5 if k < 30 else 0.0, (0.9, 0.9, 2), 40)

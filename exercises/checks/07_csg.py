@@ -77,3 +77,89 @@ def _check_alg7(student):
     qp = dt.CSG(H, (-1.0, 1.0), (0.0, 14.0)).step(a, b, u_prev7)
     th = dt.CSG(H, (-1.0, 1.0), (0.0, 14.0), method="thesis").step(a, b, u_prev7)
     assert abs(qp - th) > 0.01, f"Algorithm 7 gives {th:.5f} and the QP {qp:.5f}: they agree for this instance"
+
+
+# cell 07-csg-22
+import daqp
+
+ALG6_LIBRARY = ["deadtime.CSG", "deadtime.csg_constants", "deadtime.GPC.solve_qp"]
+ALG6_HINT = ("the active constraint bounds u(k+1) = u(k-1) + Δu(k) + Δu(k+1): take γ from its row a = [1, 1] "
+             "(i = 6 of eq. 2.43), then K_f = -γ - 1 (eq. 5.25), and saturate Δu(k) to [u_min - u(k-1), "
+             "u_max - u(k-1)].")
+
+
+def _qp_magnitude(Hm, x0, x1, u_prev, lo, hi):
+    """Δu*(k) of min ½(x - x_UC)' H (x - x_UC) subject to lo <= u(k), u(k+1) <= hi, solved by DAQP."""
+    Hm = np.ascontiguousarray(Hm, dtype=float)
+    A = np.array([[1.0, 0.0], [1.0, 1.0]])                   # u(k) - u(k-1) and u(k+1) - u(k-1)
+    x, _, flag, _ = daqp.solve(Hm, np.ascontiguousarray(-Hm @ np.array([x0, x1])), A,
+                               np.full(2, hi - u_prev), np.full(2, lo - u_prev), np.zeros(2, dtype=np.int32),
+                               primal_tol=1e-12)
+    assert flag >= 1, f"DAQP failed on this instance (flag {flag})"
+    return float(x[0])
+
+
+def _check_alg6(student, Hm, cases):
+    for x0, x1, u_prev, lo, hi in cases:
+        call = f"algorithm6(H, {x0:.4g}, {x1:.4g}, {u_prev:.4g}, {lo:.4g}, {hi:.4g})"
+        got = student.call("algorithm6", Hm, x0, x1, u_prev, lo, hi)
+        grading.expect_type(got, float, name=call, hint="return Δu*(k) as one number (a float)")
+        qp = _qp_magnitude(Hm, x0, x1, u_prev, lo, hi)
+        # the library's exact governor must agree with the solver (a check of the check)
+        assert abs(dt.CSG(Hm, u_limits=(lo, hi)).step(x0, x1, u_prev) - qp) <= 1e-7 * max(1.0, abs(qp)), \
+            f"the QP solver and dt.CSG disagree on {call}: report this to your instructor"
+        grading.expect_close(got, qp, rtol=1e-7, atol=1e-7, name=call)
+
+
+@grading.check("ex5-alg6", points=2, library=ALG6_LIBRARY, hint=ALG6_HINT)
+def _check_alg6_example(student):
+    _check_alg6(student, H, [(0.5, 1.0, 7.0, 0.0, 14.0),       # feasible: Δu*(k) = Δu_UC(k)
+                             (3.0, 2.0, 12.0, 0.0, 14.0),      # u(k+1) above its limit
+                             (-2.0, -3.0, 4.0, 0.0, 14.0),     # u(k+1) below
+                             (9.0, 0.5, 7.0, 0.0, 14.0),       # u(k) and u(k+1) above
+                             (-1.0, 9.0, 1.0, 0.0, 14.0),      # u(k) below, u(k+1) above
+                             (0.2, -8.0, 7.0, 0.0, 14.0)])     # only u(k+1), far below
+
+
+# cell 07-csg-27
+PID_LIBRARY = ["deadtime.pid_from_gpc", "deadtime.GPCPID"]
+PID_HINT = ("l_y = -K1 S and l_u = -K1 F (eq. 5.39); the PI is eq. 5.45 (Kp = l_y2), the PID eq. 5.48 (mind the "
+            "signs of l_u1 - 1 and its powers).")
+
+
+def _pid_polynomials(Kp, Ki, Kd, alpha, Ts):
+    """Kp + Ki Ts/(1 - z^-1) + Kd/(alpha + Ts/(1 - z^-1)) (eq. 5.47) as (num, den) in z^-1, den[0] = 1."""
+    Pn = np.polynomial.polynomial
+    num, den = Pn.polyadd(Kp * np.array([1.0, -1.0]), [Ki * Ts]), np.array([1.0, -1.0])
+    if Kd != 0.0:                                    # Kd (1 - z^-1) / ((alpha + Ts) - alpha z^-1)
+        dd = np.array([alpha + Ts, -alpha])
+        num, den = Pn.polyadd(Pn.polymul(num, dd), Pn.polymul(Kd * np.array([1.0, -1.0]), den)), Pn.polymul(den, dd)
+    return num / den[0], den / den[0]
+
+
+def _check_pid(student, plant, g):
+    """gpc_pid_gains on the GPC g of the continuous plant: the gains, then the closed loop."""
+    design = dt.pid_from_gpc(plant, g.N, float(g.lam[0]), Ts=g.Ts)
+    call = f"gpc_pid_gains(K1, S, F, {g.Ts:.4g}) (the {design.kind} of a GPC with N = {g.N}, λ = {g.lam[0]:.3g})"
+    got = student.call("gpc_pid_gains", g.K[0], g.S, g.F, g.Ts)
+    grading.expect_type(got, tuple, name=call, hint="return the four gains as a tuple: return Kp, Ki, Kd, alpha")
+    if len(got) != 4:
+        raise grading.ExpectationFailed(f"`{call}` returned {len(got)} values; it should return (Kp, Ki, Kd, alpha)",
+                                        "shape")
+    for part, v in zip(("Kp", "Ki", "Kd", "alpha"), got):
+        grading.expect_type(v, float, name=f"the {part} returned by {call}")
+    for part, v, w in zip(("Kp", "Ki", "Kd", "alpha"), got, (design.Kp, design.Ki, design.Kd, design.alpha)):
+        grading.expect_close(v, w, rtol=1e-6, atol=1e-9 * max(1.0, abs(design.Kp)), name=f"{part} of {call}")
+    # the 2DOF PI/PID with these gains and the filter of eq. (5.40) must run the GPC's own closed loop
+    n = 40
+    own = dt.simulate(plant, dt.LinearController(_pid_polynomials(*(float(v) for v in got), g.Ts), Ts=g.Ts,
+                                                   F=design.F), n * g.Ts, r=1.0)
+    ref = dt.simulate(plant, dt.GPC(plant, g.N, 2, float(g.lam[0]), Ts=g.Ts), n * g.Ts, r=1.0)
+    grading.expect_array(own.y, ref.y, rtol=1e-6, atol=1e-9,
+                         name=f"the output of your {design.kind}'s closed loop, against the GPC's")
+
+
+@grading.check("ex6-pid", points=2, library=PID_LIBRARY, hint=PID_HINT)
+def _check_pid_example(student):
+    _check_pid(student, pi_plant, gpc_pi)
+    _check_pid(student, motor, gpc_motor)
