@@ -30,8 +30,12 @@ the point of the polygon nearest to ``x_UC`` in the metric of ``H``
     ``(x* - x_UC)' H (x* - x_UC) <= 0``). On each such line the cost is a
     one-dimensional convex parabola, minimised by the H-orthogonal
     projection of ``x_UC`` (eq. 5.7) clamped to the segment of the line
-    inside the polygon. There are at most three violated lines, so the
-    answer is the best of at most three clamped projections.
+    inside the polygon. ``x_UC`` may violate more than three constraints
+    (both bounds of one side of ``Δu(k)``, the increment and the magnitude
+    one, can be broken at once), but a looser violated line lies outside
+    the polygon, so only the tightest violated bound of each of the three
+    orientations (``Δu(k)``, ``Δu(k+1)``, ``Δu(k) + Δu(k+1)``) is a
+    candidate: the answer is the best of at most three clamped projections.
 
 Everything that depends only on ``H`` and the limits is computed once, at
 construction; :meth:`CSG.step` is then a few dozen float operations.
