@@ -1,11 +1,13 @@
 """Anti-windup schemes (thesis section 2.3) against independent implementations of their algorithms."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 import deadtime as dt
-from deadtime.antiwindup import AntiWindupLaw, BackCalculationPID
+from deadtime.antiwindup import AntiWindupLaw, BackCalculationPID, IncrementalWithoutIntegrator
 
 TS = 0.1
 P13 = dt.parse_plant("0.9*exp(-1*s)/(0.9491*s+1)")      # eq. 2.65: 0.09 z^-10/(z - 0.9) at Ts = 0.1
@@ -131,7 +133,7 @@ def test_er_is_the_linear_law_driven_by_the_recalculated_errors():
 
 
 def test_ia_velocity_form_for_a_pi_and_eq_2_49_as_printed_without_integrator():
-    """The PI's increments come from e (velocity form); a law without integrator needs ia_as_printed."""
+    """The PI's increments come from e (velocity form); a law without integrator runs eq. 2.49 as printed."""
     # PI: du = b0 e(k) + b1 e(k-1), u = sat(u(k-1) + du)  (the integrator outside the law)
     b0, b1 = 1.2, -1.0
     law = AntiWindupLaw([b0, b1], [1.0, -1.0], scheme="IA")
@@ -144,13 +146,16 @@ def test_ia_velocity_form_for_a_pi_and_eq_2_49_as_printed_without_integrator():
         ua = min(max(u, -0.5), 0.5)
         law.correct(ua)
         e_prev, u_prev = e, ua
-    # a lead-lag without integrator: refused by default; eq. 2.49 with the increments of e, as printed
+    # a lead-lag without integrator: allowed with a warning (eq. 2.49 with the increments of e, as printed);
+    # ia_as_printed=True asks for the same recursion on purpose, silently
     b, a = [2.0, -1.5], [1.0, -0.6]
-    with pytest.raises(ValueError, match="integral action"):
-        AntiWindupLaw(b, a, scheme="IA")
-    with pytest.raises(ValueError, match="integral action"):
+    with pytest.warns(IncrementalWithoutIntegrator, match="lost for good"):
+        warned = AntiWindupLaw(b, a, scheme="IA")
+    with pytest.warns(IncrementalWithoutIntegrator):
         dt.fsp_tuning(dt.ipdt(1.0, 1.0), 1.0).controller(TS, antiwindup="IA")      # a P primary controller
-    law = AntiWindupLaw(b, a, scheme="IA", ia_as_printed=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        law = AntiWindupLaw(b, a, scheme="IA", ia_as_printed=True)
     de_prev, du_prev, e_prev, u_prev = 0.0, 0.0, 0.0, 0.0
     for _ in range(500):
         e = rng.normal()
@@ -158,10 +163,48 @@ def test_ia_velocity_form_for_a_pi_and_eq_2_49_as_printed_without_integrator():
         du = b[0] * de + b[1] * de_prev - a[1] * du_prev            # eq. 2.49
         u = law.compute(e)
         assert abs(u - (u_prev + du)) < 1e-12                       # eq. 2.50
+        assert warned.compute(e) == u
         ua = min(max(u, -0.5), 0.5)
         law.correct(ua)
+        warned.correct(ua)
         du_prev = ua - u_prev                                       # eq. 2.51
         de_prev, e_prev, u_prev = de, e, ua
+
+
+def test_ia_on_a_pure_gain_is_the_running_sum_of_clipped_increments_and_leaves_an_offset():
+    """IA on u = K e (no integral action): u_r(k) = sat(u_r(k-1) + K [e(k) - e(k-1)]), written out by hand.
+
+    Closed loop on the integrator 1/s (ZOH: y(k+1) = y(k) + Ts u_r(k)) behind |u| <= 0.3, |du| <= 0.05: the
+    clipped parts of the increments are never made up, so the loop settles with r - y = (sum of the clipped
+    parts)/K instead of r - y = 0 (which the plain clipped gain reaches).
+    """
+    K, Ts, lo, hi, dmax, n = 0.8, 0.1, -0.3, 0.3, 0.05, 400
+    r = np.where(np.arange(n) * Ts >= 1.0, 1.0, 0.0)
+    # by hand
+    y, ur_prev, e_prev, lost = 0.0, 0.0, 0.0, 0.0
+    ys, us = [], []
+    for k in range(n):
+        e = r[k] - y
+        u = ur_prev + K * (e - e_prev)                              # eqs. 2.49-2.50 for B_c/A_c = K
+        ur = min(max(u, ur_prev - dmax, lo), ur_prev + dmax, hi)
+        lost += u - ur
+        ys.append(y)
+        us.append(ur)
+        y += Ts * ur
+        ur_prev, e_prev = ur, e
+    ys, us = np.array(ys), np.array(us)
+    assert lost > 0.1                                               # the limits bind
+    assert 1.0 - ys[-1] == pytest.approx(lost / K, rel=1e-6)        # the offset is what was lost, over K
+    # the library: a LinearController with antiwindup="IA" (warned), the actuator clips the same way
+    lim = dt.Limits(u=(lo, hi), du=(-dmax, dmax))
+    with pytest.warns(IncrementalWithoutIntegrator):
+        c = dt.LinearController(([K], [1.0]), Ts=Ts, antiwindup="IA", limits=lim)
+    res = dt.simulate(dt.DelayedTF([1.0], [1.0, 0.0]), c, (n - 1) * Ts, r=dt.step(1.0, 1.0), limits=lim)
+    np.testing.assert_allclose(res.y[:n], ys, atol=1e-9)
+    np.testing.assert_allclose(res.u_applied[:n], us, atol=1e-12)
+    plain = dt.simulate(dt.DelayedTF([1.0], [1.0, 0.0]), dt.LinearController(([K], [1.0]), Ts=Ts),
+                        (n - 1) * Ts, r=dt.step(1.0, 1.0), limits=lim)
+    assert abs(1.0 - plain.y[-1]) < 1e-3 < 0.5 * (1.0 - res.y[-1])
 
 
 def test_eq_2_49_as_printed_leaves_an_offset_after_saturation_and_the_velocity_form_does_not():

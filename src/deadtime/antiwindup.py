@@ -18,8 +18,15 @@ when a limit is hit. Each scheme here is a *law*: an object that computes
     ``Δu = (B_c/A_c) Δe``, keeps a second copy of the integrator inside the
     recursion of the increments; a clipped increment is then integrated
     there for ever and leaves a permanent offset after every saturation
-    (see the errata page). A controller without integral action is refused:
-    its increments would carry every clipped part forward for ever.
+    (see the errata page). A controller without integral action (``A_c(1) !=
+    0``, e.g. the pure-gain primary controller of an FSP for an integrating
+    model) has no integrator to keep outside: the law then runs eq. 2.49 as
+    printed on the increments of ``e``, the applied control is the running
+    sum of the clipped increments, every clipped part of an increment is
+    lost for good and the law acquires an offset after each saturation. It
+    is allowed, because the thesis's CSPS tool offers it (Fig. 27), with an
+    :class:`IncrementalWithoutIntegrator` warning (a ``UserWarning``);
+    ``ia_as_printed=True`` asks for that recursion explicitly and silences it.
 ``"ER"``, error recalculation, eqs. 2.59-2.64 and Algorithm 2
     under a limit the stored error is the one that would have produced
     ``u_r(k)``: ``e*(k) = (u_r(k) - sum b_ci e(k-i) + sum a_ci u(k-i))/b_c0``,
@@ -44,16 +51,48 @@ magnitude limits, rate limits and the interval of constraint mapping
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .limits import ControlLimiter
 from .polynomials import normalized
 from .validation import check_real
 
-__all__ = ["SCHEMES", "AntiWindupLaw", "BackCalculationPID", "ReferenceFilter", "ControlPath", "check_scheme"]
+__all__ = ["SCHEMES", "AntiWindupLaw", "BackCalculationPID", "ReferenceFilter", "ControlPath", "check_scheme",
+           "IncrementalWithoutIntegrator"]
 
 SCHEMES = (None, "IA", "BC", "ER", "RG")
 _TOL = 1e-12
+
+
+class IncrementalWithoutIntegrator(UserWarning):
+    """``antiwindup="IA"`` on a law without integral action: it runs, but it is no anti-windup.
+
+    The incremental algorithm (eqs. 2.49-2.51) adds each increment of the
+    law to the applied control. A law without an integrator (``A_c(1) !=
+    0``) has no operating point of its own to come back to, so the clipped
+    part of every increment is lost for good and the law keeps an offset
+    after each saturation. Filter it with :func:`warnings.simplefilter` or
+    pass ``ia_as_printed=True`` to :class:`AntiWindupLaw` when that is the
+    point (the lessons show it).
+
+    Parameters
+    ----------
+    *args : object
+        As for any warning: the message, which says what the law will do.
+    **kwargs
+        None are accepted (the constructor is the built-in warning's).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     law = AntiWindupLaw([0.5], [1.0], "IA")          # a pure gain
+    >>> caught[0].category.__name__, issubclass(caught[0].category, UserWarning)
+    ('IncrementalWithoutIntegrator', True)
+    """
 
 
 def check_scheme(scheme, allow_bc=True):
@@ -118,7 +157,11 @@ class AntiWindupLaw:
     ia_as_printed : bool
         For "IA" only: run eq. 2.49 literally, on the increments of ``e`` with
         the whole ``A_c``, to show in the lessons what goes wrong. Without it
-        "IA" requires integral action and divides the integrator out.
+        "IA" divides the integrator out of a law with integral action; a law
+        without integral action runs eq. 2.49 literally too (there is no
+        integrator to divide out) and an :class:`IncrementalWithoutIntegrator`
+        warning says that the law will lose every clipped part of its
+        increments. ``ia_as_printed=True`` asks for it on purpose: no warning.
 
     The direct form keeps the last ``q`` errors and ``s`` controls
     (``q = len(num) - 1``, ``s = len(den) - 1``), or their increments for IA,
@@ -157,6 +200,20 @@ class AntiWindupLaw:
     None 0.7000
     IA 0.2000
     ER 0.4991
+
+    IA on a pure gain ``u = 0.5 e`` (no integral action) behind the limits
+    ``[-1, 1]``: the applied control is the running sum of the clipped
+    increments. The error 4 asks for 2, the actuator applies 1, and the lost
+    1 is never made up: when the error falls to 1 the law applies
+    ``1 + 0.5 (1 - 4) = -0.5`` instead of ``0.5``:
+
+    >>> law = AntiWindupLaw([0.5], [1.0], "IA", ia_as_printed=True)   # explicit: no warning
+    >>> for e in (4.0, 1.0):
+    ...     u = law.compute(e)
+    ...     _ = law.correct(min(max(u, -1.0), 1.0))
+    ...     print(f"{u:.2f}")
+    2.00
+    -0.50
     """
 
     __slots__ = ("b", "a", "scheme", "_e", "_u", "_de", "_du", "_e_prev", "_u_prev", "_last",
@@ -172,15 +229,18 @@ class AntiWindupLaw:
         if scheme == "IA" and not ia_as_printed:
             a_arr = np.array(self.a)
             if len(self.a) < 2 or abs(a_arr.sum()) > 1e-9 * np.abs(a_arr).sum():
-                raise ValueError(
-                    "antiwindup='IA' needs a controller with integral action (A_c(1) = 0): the incremental "
-                    "algorithm keeps the integrator outside the law, and a law without one forgets its operating "
-                    "point after every clipped sample (the clipped part of each increment is never made up). "
-                    "Use 'ER' or 'RG' for this controller"
-                )
-            q, _ = np.polynomial.polynomial.polydiv(a_arr, [1.0, -1.0])
-            self._velocity = True
-            self._ia = [float(v) for v in q] if q.size else [1.0]
+                warnings.warn(
+                    "antiwindup='IA' on a controller without integral action (A_c(1) != 0): there is no "
+                    "integrator to keep outside the law, so the incremental algorithm (eqs. 2.49-2.51) makes the "
+                    "applied control the running sum of the clipped increments; every clipped part of an "
+                    "increment is lost for good and the law acquires an offset after each saturation. This is "
+                    "not anti-windup for this law: use 'ER' or 'RG' to keep its operating point "
+                    "(ia_as_printed=True runs it on purpose without this warning)",
+                    IncrementalWithoutIntegrator, stacklevel=2)
+            else:
+                q, _ = np.polynomial.polynomial.polydiv(a_arr, [1.0, -1.0])
+                self._velocity = True
+                self._ia = [float(v) for v in q] if q.size else [1.0]
         if scheme in ("ER", "RG") and abs(self.b[0]) < 1e-14:
             raise ValueError(
                 f"antiwindup={scheme!r} divides by b_c0 (eqs. 2.62, 2.71), but this controller has b_c0 = 0; "
