@@ -57,6 +57,117 @@ def test_case_study_4_2_fig_26_against_direct_library_calls():
     assert s.last.result.y.max() <= 1.1 + 1e-9                  # with mapping the output limit holds
 
 
+def _J_window(t, e, Ts, a1, b1, a2):
+    """Eq. 2.75 on the per-sample scale, |e| linear between samples, windows [a1, b1] and [a2, end]."""
+    def part(a, b):
+        tt = np.union1d(t[(t > a) & (t < b)], [a, b])
+        ee = np.interp(tt, t, e)
+        return np.sum(0.5 * (ee[1:] + ee[:-1]) * np.diff(tt)) / Ts
+    return 0.5 * (part(a1, b1) + part(a2, t[-1]))
+
+
+def test_fig_26_offset_is_the_same_for_the_three_runs_and_lies_before_they_part():
+    """Printed J (32.65, 26.65, 24.42) minus the course's: the same 3.63 for all three, from the early window.
+
+    The three runs apply the same saturated control (ramp of 0.01 per sample to 0.05) until 11 min; until
+    16.5 min their output is the closed-form response of eq. 4.2 to it, so a first window of eq. 2.75 that
+    starts earlier than t_r + L_n = 7.5 min adds the same amount to all three J. Starting it at 3.86 min
+    reproduces the printed values to their rounding (0.005); t_r, t_r + L_n/2 and t_r + 5 do not.
+    """
+    printed = np.array([32.65, 26.65, 24.42])
+    s = boiler()
+    s.analysis.robustness = False
+    runs = []
+    for aw, mapping in ((None, None), ("ER", None), ("ER", 6)):
+        s.constraints.antiwindup, s.constraints.mapping = aw, mapping
+        runs.append(s.run())
+    diff = printed - np.array([r.J for r in runs])
+    assert np.ptp(diff) < 0.005 and np.mean(diff) == pytest.approx(3.631, abs=0.002)
+    t = runs[0].result.t
+    early = t < 16.5
+    # the closed-form step response of 2/(s(s+1)(0.5s+1)(0.1s+1)) and the five rate-limited steps
+    def h(x):
+        x = np.maximum(x, 0.0)
+        return 2 * x - 3.2 + 40 / 9 * np.exp(-x) - 1.25 * np.exp(-2 * x) + np.exp(-10 * x) / 180
+    y_cf = sum(0.01 * h(t[early] - 5.0 - tj) for tj in (1.0, 1.5, 2.0, 2.5, 3.0))
+    for r in runs:
+        np.testing.assert_allclose(r.result.y[early], y_cf, atol=1e-12)
+    e_cf = 1.0 - y_cf
+    # what each earlier start adds, from the closed form (trapezoids at Ts = 0.5 min): error 1 before 6 min
+    def added(a):
+        tt = np.union1d(t[early][(t[early] > a) & (t[early] < 7.5)], [a, 7.5])
+        ee = np.interp(tt, t[early], e_cf)
+        return 0.5 * np.sum(0.5 * (ee[1:] + ee[:-1]) * np.diff(tt)) / 0.5
+    assert added(1.0) == pytest.approx(6.496, abs=1e-3)            # from t_r
+    assert added(4.25) == pytest.approx(3.246, abs=1e-3)           # from t_r + L_n/2
+    assert added(6.0) == pytest.approx(1.496, abs=1e-3)            # from t_r + 5 (the plant's dead time)
+    a_fit = 6.0 - (np.mean(diff) - added(6.0))
+    assert a_fit == pytest.approx(3.865, abs=0.01)
+    for r, p in zip(runs, printed):
+        e = np.abs(r.result.r - r.result.y)
+        assert _J_window(t, e, 0.5, 7.5, 100.0, 113.0) == pytest.approx(r.J, abs=1e-9)
+        assert _J_window(t, e, 0.5, a_fit, 100.0, 113.0) == pytest.approx(p, abs=0.005)
+
+
+def test_fig_27_ia_runs_with_a_warning_and_the_closest_reading_is_a_standard_deviation():
+    """FSP T0 = 8 min on the boiler: IA on its pure-gain primary controller runs (reported as a problem).
+
+    The reading kept on the chapter page: noise standard deviation 0.03 (variance 0.0009), mean over the
+    seeds 1-3: FSP without AW 27.2 (printed 35.1), DTC-GPC 55.1 (printed 52.7), each to 0.1 (they are
+    seeded, so the tolerance only absorbs floating-point differences between machines); with the printed
+    variance taken literally the DTC-GPC's J is about three times the printed one.
+    """
+    def mean_J(settings, var):
+        js = []
+        for seed in (1, 2, 3):
+            s = boiler().update(settings).update({"simulation": dict(noise_var=var, seed=seed),
+                                                  "analysis": dict(robustness=False)})
+            run = s.run()
+            js.append(run.J)
+        return float(np.mean(js)), run
+    fsp = dict(controller=dict(family="FSP", tuning="T0", T0=8.0))
+    gpc = dict(controller=dict(family="DTC-GPC", tuning="GPC", N=40, Nu=12, lam=15e3, Fr=BOILER_FR),
+               constraints=dict(soft_y=1e3))
+    j_noaw, _ = mean_J(fsp, 0.03 ** 2)
+    j_gpc, _ = mean_J(gpc, 0.03 ** 2)
+    assert j_noaw == pytest.approx(27.2, abs=0.1)
+    assert j_gpc == pytest.approx(55.1, abs=0.1)
+    j_ia, run = mean_J(dict(fsp, constraints=dict(antiwindup="IA")), 0.03 ** 2)
+    assert j_ia > 5 * j_noaw
+    assert [f for f, _ in run.problems] == ["constraints.antiwindup"] and "lost for good" in run.problems[0][1]
+    assert "lost for good" in run.summary()
+    j_gpc_var, _ = mean_J(gpc, 0.03)
+    assert j_gpc_var == pytest.approx(156.4, abs=0.5)
+    # the noise-free FSP + IA settles at r - y = (control clipped so far)/K: nothing makes the loss up
+    s = boiler().update(dict(fsp, constraints=dict(antiwindup="IA"), analysis=dict(robustness=False)))
+    run = s.run()
+    res = run.result
+    K = run.objects["controller"].C[0][0]
+    lost = np.cumsum(res.u_unconstrained - res.u_applied)
+    for k in (199, len(res.t) - 1):                               # before the load step, and at the end
+        assert res.r[k] - res.y[k] == pytest.approx(lost[k] / K, abs=1e-3)
+    assert res.y[199] == pytest.approx(0.165, abs=0.001)
+
+
+def test_eqs_4_5_and_4_6_are_rounded_forms_of_the_T0_rules():
+    """Eq. 4.5's F(0) = 1.125 and eq. 4.6's C = 0.06, F_r(0) = 0.937 come from rounding the T0 rules (T0 in min)."""
+    model = dt.ipdt(2.0, 6.5)
+    pid = dt.pid_from_fsp(model, 4.0)                      # what Session.example("boiler") builds
+    assert "dt.pid_from_fsp(model, 4.0)" in boiler().to_python()
+    assert (pid.Tr, pid.Ti) == (4.0, pytest.approx(14.5))  # F = (1 + 4 s)/(1 + 14.5 s), eq. 2.11 with T_r = T0
+    assert abs(pid.reference_filter(1e-9j)) == pytest.approx(1.0)
+    assert pid.Tr / pid.Ti == pytest.approx(0.276, abs=5e-4) and 1 / pid.Ti == pytest.approx(0.069, abs=5e-4)
+    assert 0.27 * 0.25 / 0.06 == pytest.approx(1.125)      # eq. 4.5 read literally
+    fsp = dt.fsp_tuning(model, 8.0)                         # T0 = 8 min
+    assert fsp.K == pytest.approx(1 / 16) and (fsp.beta, fsp.Tf) == (pytest.approx(22.5, abs=1e-6), 8.0)
+    assert fsp.beta / fsp.Tf == pytest.approx(2.81, abs=0.005)          # the printed 2.81
+    assert dt.fsp_tuning(model, 8.0 / 60).K == pytest.approx(3.75)     # "8 s" would give this gain
+    assert 2.81 * 0.04 / 0.12 == pytest.approx(0.937, abs=5e-4)        # eq. 4.6 read literally
+    C = fsp.controller(0.5).C[0][0]
+    assert C == pytest.approx((1 - np.exp(-0.5 / 8.0)) / (2.0 * 0.5), rel=1e-12)
+    assert C == pytest.approx(0.0606, abs=5e-5)
+
+
 def test_margins_and_robustness_index_are_those_of_the_sampled_loop():
     s = boiler()
     s.analysis.gain_error, s.analysis.delay_error = 10.0, 20.0

@@ -32,6 +32,12 @@ can show the message next to that field and keep the last good run on
 screen.  A loop that runs but diverges, or a QP that is infeasible at some
 samples, gives a run whose :attr:`Run.problems` say so ("retune").
 
+Anti-windup "IA" on the FSP of an integrating model (whose primary
+controller is a pure gain) runs as the thesis's tool ran it (Fig. 27), and
+the run's :attr:`Run.problems` say what it does: without an integrator the
+incremental algorithm loses the clipped part of every increment for good
+(:class:`deadtime.antiwindup.IncrementalWithoutIntegrator`).
+
 Indices: ``J`` is eq. 2.75 on the per-sample scale that reproduces the
 thesis's tables (``J_time`` is the time integral, ``J * Ts``); ``Ms``, ``DM``,
 ``GM`` and ``PM`` of the loop with the model (:func:`deadtime.margins`);
@@ -52,6 +58,7 @@ from typing import Any
 
 import numpy as np
 
+from .antiwindup import IncrementalWithoutIntegrator
 from .discretize import IllConditionedModel, c2d
 from .fsp import fsp_tuning
 from .gpc import DTCGPC, GPC, QPInfeasible
@@ -866,6 +873,10 @@ class Session:
         for w in caught:
             if issubclass(w.category, IllConditionedModel):
                 problems.append(("process.model", str(w.message).split(".")[0]))
+        if any(issubclass(w.category, IncrementalWithoutIntegrator) for w in caught):
+            problems.append(("constraints.antiwindup", "IA on a controller without integral action: the clipped "
+                                                       "part of every increment is lost for good, so the loop "
+                                                       "keeps an offset after each saturation (use ER or RG)"))
         L = values["model"].delay
         sim = self.simulation
         t_p = sim.q_time if sim.q_amplitude != 0.0 else sim.t_end
