@@ -228,3 +228,94 @@ def test_filtered_predictor_keeps_mapping_useful_under_noise_and_model_error():
         infeasible[name] = c.limiter.infeasible
     assert infeasible["raw"] > 500 and infeasible["filtered"] < 0.5 * infeasible["raw"]
     assert J["filtered"] < 0.4 * J["raw"]
+
+
+LIM_21 = dt.Limits(u=(-0.1, 0.3), du=(-0.02, 0.02), y=(0.0, 1.1))
+
+
+def test_drop_rule_drops_exactly_the_samples_that_control_interval_calls_infeasible():
+    """Replayed on the measured history of a noisy loop: a mapping with the default rule gives the bounds,
+    control_interval (independent arithmetic) says which samples are infeasible, and only those are dropped."""
+    pid = dt.pid_from_fsp(IPDT, 1.78)
+    drop = dt.ConstraintMapping(IPDT, 9, Ts=0.1, infeasible="drop", limits=LIM_21)
+    c = pid.controller(0.1, antiwindup="ER", limits=LIM_21, mapping=drop)
+    res = dt.simulate(dt.ipdt(1.2, 1.2), c, 60.0, r=dt.step(1.0, 1.0), q=dt.step(-0.2, 30.0),
+                      noise_var=0.02 ** 2, seed=4, limits=LIM_21)
+    assert c.limiter.infeasible == 0 < drop.dropped
+    hard = dt.ConstraintMapping(IPDT, 9, Ts=0.1)
+    replay = dt.ConstraintMapping(IPDT, 9, Ts=0.1, infeasible="drop", limits=LIM_21)
+    u_prev, n_drop = 0.0, 0
+    for k in range(res.t.size):
+        lo, hi = hard.bounds(res.y_meas[k], u_prev, LIM_21.y)
+        ok = dt.control_interval(u_prev, LIM_21, (lo, hi))[4]
+        got = replay.bounds(res.y_meas[k], u_prev, LIM_21.y)
+        if ok:
+            assert got == (lo, hi)
+        else:
+            n_drop += 1
+            assert got == (-np.inf, np.inf)
+            # only the hard limits clip the law's control at a dropped sample
+            h_lo, h_hi = max(-0.1, u_prev - 0.02), min(0.3, u_prev + 0.02)
+            assert res.u_applied[k] == pytest.approx(min(max(res.u_unconstrained[k], h_lo), h_hi), abs=1e-12)
+        hard.update(res.u_applied[k])
+        replay.update(res.u_applied[k])
+        u_prev = res.u_applied[k]
+    assert n_drop == drop.dropped == replay.dropped
+
+
+def test_drop_rule_validates_its_inputs():
+    with pytest.raises(ValueError, match="infeasible"):
+        dt.ConstraintMapping(IPDT, 9, Ts=0.1, infeasible="soft")
+    with pytest.raises(TypeError, match="limits"):
+        dt.ConstraintMapping(IPDT, 9, Ts=0.1, infeasible="drop")
+    with pytest.raises(ValueError, match="du"):
+        dt.ConstraintMapping(IPDT, 9, Ts=0.1, infeasible="drop", limits=dt.Limits(y=(0.0, 1.1)))
+    cm = dt.ConstraintMapping(IPDT, 9, Ts=0.1, limits=LIM_21)      # ignored by the default rule
+    assert cm.infeasible_rule == "hard" and cm.limits is None
+
+
+def _fig21_pid_J(noise_var, infeasible, seeds=(1, 2, 3)):
+    pid = dt.pid_from_fsp(IPDT, 1.78)
+    out = []
+    for s in seeds:
+        kw = {"infeasible": "drop", "limits": LIM_21} if infeasible == "drop" else {}
+        c = pid.controller(0.1, antiwindup="ER", limits=LIM_21, mapping=dt.ConstraintMapping(IPDT, 9, Ts=0.1, **kw))
+        res = dt.simulate(dt.ipdt(1.2, 1.2), c, 100.0, r=dt.step(1.0, 1.0), q=dt.step(-0.2, 50.0),
+                          noise_var=noise_var, seed=s, limits=LIM_21)
+        out.append(res.performance_index(t_r=1, t_p=50, L=1, per_sample=True))
+    return float(np.mean(out))
+
+
+def test_fig_21_pid_reproduces_with_a_noise_std_of_0_02_and_the_output_constraint_dropped_when_out_of_reach():
+    """Section 3.2.2, Fig. 21: the printed J_PID = 24.1 (errata page). Tolerances: 0.1 on our own mean over
+    seeds 1-3 (it is deterministic; the margin covers solver-free floating-point drift), 0.5 to the print."""
+    J = _fig21_pid_J(0.02 ** 2, "drop")
+    assert J == pytest.approx(24.2, abs=0.1)
+    assert abs(J - 24.1) < 0.5
+    assert _fig21_pid_J(0.02 ** 2, "hard") > 30.0        # hard limits winning: 32.1
+    assert _fig21_pid_J(0.02, "drop") > 45.0             # the printed level as a variance: 51.7
+
+
+def test_no_window_reading_of_eq_2_75_gives_the_printed_indices_of_fig_20():
+    """Errata row "Section 3.2.2, performance indices of Fig. 20": every start of the two windows of eq. 2.75
+    (sample by sample from t_r to t_r + 2L and from t_p to t_p + 3L), as a sum over the samples or by
+    trapezoids, misses the printed pair (9.8, 7.7) by more than 0.1; shifts move both J by about the same."""
+    pid = dt.pid_from_fsp(IPDT, 0.72)
+    runs = [_case_322(pid.controller(0.1, antiwindup="ER", limits=LIM_322, mapping=9)),
+            _case_322(dt.GPC(IPDT, 9, 1, 5.0, limits=LIM_322, Ts=0.1))]
+    errs = [np.abs(r.r - r.y) for r in runs]
+    t = runs[0].t
+
+    def J(e, a, c, rule):
+        out = 0.0
+        for lo, hi in ((a, 50.0), (c, 100.0)):
+            m = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+            out += e[m].sum() if rule == "sum" else np.trapezoid(e[m], t[m]) / 0.1
+        return 0.5 * out
+
+    assert J(errs[0], 2.0, 52.0, "trap") == pytest.approx(8.62, abs=0.01)        # the library's reading
+    best = min(max(abs(J(errs[0], a, c, rule) - 9.8), abs(J(errs[1], a, c, rule) - 7.7))
+               for a in np.arange(10, 31) / 10 for c in np.arange(500, 531) / 10 for rule in ("sum", "trap"))
+    assert 0.1 < best < 0.2                                                       # 0.15
+    shift = [J(e, 1.0, 52.0, "trap") - J(e, 2.0, 52.0, "trap") for e in errs]   # the first dead time after the step
+    assert shift == pytest.approx([5.0, 5.0], abs=1e-9)

@@ -20,6 +20,10 @@ anti-windup scheme keeps the controller's memory consistent (Algorithm 4).
 The predictions are those of :class:`deadtime.GPC` with ``Nu = 1`` (eq. 2.27,
 future noise zero), so the mapping works for any :class:`deadtime.DiscreteModel`:
 first order with dead time as eq. 3.19, integrating, unstable or higher order.
+
+When the output limits cannot be met inside the magnitude and rate limits,
+the hard limits win by default (:func:`deadtime.control_interval`);
+``infeasible="drop"`` drops the output constraint for that sample instead.
 """
 
 from __future__ import annotations
@@ -58,12 +62,30 @@ class ConstraintMapping:
         ``y(k+d)`` (:class:`deadtime.DTCGPC`), which filters the noise out of
         the bounds. ``Fr`` must meet the conditions of
         :class:`deadtime.FilteredSmithPredictor`.
+    infeasible : {"hard", "drop"}, optional, keyword only
+        What a sample gets when its output limits cannot be met inside the
+        magnitude and rate limits (the bounds of eq. 3.27 miss the hard
+        interval, or are empty). ``"hard"`` (the default) returns the bounds
+        as they are, and the controller's :class:`deadtime.ControlLimiter`
+        lets the hard limits win (:func:`deadtime.control_interval`: the
+        control goes to the end of the hard interval nearest the output
+        bound, and the sample is counted in ``limiter.infeasible``).
+        ``"drop"`` drops the output constraint for that sample: :meth:`bounds`
+        returns ``(-inf, inf)``, so only the magnitude and rate limits clip the
+        law's control, and the sample is counted in ``dropped``. This is one
+        reading of the "relaxed" output limits of Fig. 21 (section 3.2.2).
+    limits : Limits, optional, keyword only
+        The magnitude and rate limits (its ``u`` and ``du``; ``y`` is ignored)
+        that ``infeasible="drop"`` tests the bounds against: the controller's
+        own ``limits=``. Required for ``"drop"``, ignored for ``"hard"``.
 
     Use it through a controller (``limits=Limits(..., y=(lo, hi))``,
     ``mapping=ConstraintMapping(model, N)``, see :class:`deadtime.LinearController`),
     which calls, at every sample, :meth:`bounds` with the measured output and
     :meth:`update` with the applied control. Attributes after each call:
-    ``f`` (the free response), ``g`` (the step response, fixed).
+    ``f`` (the free response), ``g`` (the step response, fixed), ``dropped``
+    (samples whose output constraint ``infeasible="drop"`` dropped so far;
+    the rule itself is ``infeasible_rule``).
 
     Examples
     --------
@@ -86,9 +108,31 @@ class ConstraintMapping:
     >>> lo, hi = cm.bounds(0.0, 0.5, (0.0, 1.1))
     >>> print(f"{lo:.4f} {hi:.4f}")
     -0.0556 1.1667
+
+    With ``infeasible="drop"`` a sample whose output limits are out of reach
+    loses its output constraint. Here ``y(k) = 1.5`` is measured at rest: the
+    predictions stay above ``1.1`` for any ``u(k) >= 0``, and the magnitude
+    limits do not allow the negative control the bound asks for:
+
+    >>> lim = dt.Limits(u=(0.0, 0.6), du=(-0.1, 0.1), y=(0.0, 1.1))
+    >>> cm = dt.ConstraintMapping("exp(-s)/s", N=9, Ts=0.1, infeasible="drop", limits=lim)
+    >>> cm.bounds(1.5, 0.0, lim.y), cm.dropped
+    ((-inf, inf), 1)
     """
 
-    def __init__(self, model, N, Ts=None, Fr=None):
+    def __init__(self, model, N, Ts=None, Fr=None, *, infeasible="hard", limits=None):
+        if infeasible not in ("hard", "drop"):
+            raise ValueError(f'infeasible must be "hard" or "drop", got {infeasible!r}')
+        if infeasible == "drop":
+            if limits is None or not (hasattr(limits, "u") and hasattr(limits, "du")):
+                raise TypeError(
+                    'infeasible="drop" needs limits=deadtime.Limits(u=..., du=...), the magnitude and rate '
+                    f"limits to test the output bounds against; got {type(limits).__name__}"
+                )
+            if limits.u is None and limits.du is None:
+                raise ValueError('infeasible="drop" needs magnitude (u) or rate (du) limits in limits=, got neither')
+        self.infeasible_rule = infeasible
+        self.limits = limits if infeasible == "drop" else None
         if Fr is None:
             self._gpc = GPC(model, N, Nu=1, lam=1.0, Ts=Ts)   # only its predictor is used
         else:
@@ -106,9 +150,10 @@ class ConstraintMapping:
         self.reset()
 
     def reset(self):
-        """Return to the initial state: empty output and control histories, ``f = 0``."""
+        """Return to the initial state: empty output and control histories, ``f = 0``, no dropped samples."""
         self._gpc.reset()
         self.f = np.zeros(self.N)
+        self.dropped = 0
 
     def free_response(self, y):
         """Push the measured ``y(k)`` and return the free response ``f`` (length N) of eq. 3.23.
@@ -163,6 +208,8 @@ class ConstraintMapping:
         (float, float)
             ``u_y_min``, ``u_y_max``; the interval may be empty
             (``u_y_min > u_y_max``) when the output limits cannot be met.
+            With ``infeasible="drop"``, ``(-inf, inf)`` when the bounds cannot
+            be met inside the magnitude and rate limits (counted in ``dropped``).
 
         Examples
         --------
@@ -179,7 +226,21 @@ class ConstraintMapping:
         b = (y_limits[1] - f) * self._inv_g
         lower = np.where(self._pos, a, b)
         upper = np.where(self._pos, b, a)
-        return float(lower.max()) + u_prev, float(upper.min()) + u_prev
+        lo, hi = float(lower.max()) + u_prev, float(upper.min()) + u_prev
+        if self.infeasible_rule == "drop" and not self._reachable(lo, hi, u_prev):
+            self.dropped += 1
+            return -np.inf, np.inf
+        return lo, hi
+
+    def _reachable(self, lo, hi, u_prev):
+        """Whether ``[lo, hi]`` is non-empty and meets the hard interval (the test of control_interval)."""
+        h_lo, h_hi = -np.inf, np.inf
+        if self.limits.u is not None:
+            h_lo, h_hi = self.limits.u
+        if self.limits.du is not None:
+            h_lo = max(h_lo, u_prev + self.limits.du[0])
+            h_hi = min(h_hi, u_prev + self.limits.du[1])
+        return lo <= hi and not (lo > h_hi or hi < h_lo)
 
     def predict(self, u, u_prev):
         """Predicted ``y(k+d+1) ... y(k+d+N)`` if ``u(k) = u`` is applied and then held (eq. 3.23).
@@ -220,4 +281,5 @@ class ConstraintMapping:
 
     def __repr__(self):
         fr = "" if self.Fr is None else ", filtered predictor"
-        return f"ConstraintMapping(N={self.N}, d={self.model.d}, Ts={self.Ts:g}{fr})"
+        drop = "" if self.infeasible_rule == "hard" else ', infeasible="drop"'
+        return f"ConstraintMapping(N={self.N}, d={self.model.d}, Ts={self.Ts:g}{fr}{drop})"
