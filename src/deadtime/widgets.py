@@ -530,7 +530,8 @@ def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
     the exact one otherwise. Both loops get a unit reference step at 1 s and
     a load step of 0.2 (with the sign of the model's gain) once the reference
     response has settled; the legend reports Ms and DM of each nominal loop
-    (:func:`deadtime.margins`) and its J (eq. 2.75, the integral).
+    (:func:`deadtime.margins`) and its J (eq. 2.75 on the per-sample scale of
+    the thesis's tables, ``per_sample=True``).
 
     Parameters
     ----------
@@ -587,7 +588,7 @@ def pid_fsp_figure(plant=None, T0=None, Ts=None, axes=None):
     for name, ctrl in (("PID", pid.controller(Ts)), ("FSP", fsp.controller(Ts))):
         res = simulate(P, ctrl, t_end, r=step(1.0, 1.0), q=step(0.2 * np.sign(pid.model.K), t_load))
         m = ms[name]
-        J = res.performance_index(t_r=1.0, t_p=t_load, L=L)
+        J = res.performance_index(t_r=1.0, t_p=t_load, L=L, per_sample=True)   # the thesis's scale, as the lessons
         label = f"{name}: Ms = {m.Ms:.2f}, DM = {m.DM:.3f} s, J = {J:.3g}"
         ax_y.plot(res.t, np.clip(res.y, -2, 4), label=label)
         ax_u.step(res.t, np.clip(res.u, -50, 50), where="post", label=name)
