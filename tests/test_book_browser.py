@@ -188,3 +188,23 @@ def test_the_dead_time_explorer_shows_what_the_library_computes(site):
             m = dt.margins(control.tf([Kc * 1.0, Kc], [1.0, 0.0]), dt.fopdt(1.0, 1.0, L))
             shown = explorer.locator(".dtx-state:visible .dtx-readout").inner_text()
             assert shown == margins_readout(m), (L, Kc, shown)
+
+
+# the block diagrams each lesson draws (deadtime.diagrams), as vector images in the built page
+DIAGRAMS = {"book/dtc/smith.html": 4, "book/dtc/pid_from_fsp.html": 1, "book/mpc/gpc.html": 2,
+            "book/constraints/antiwindup.html": 5, "book/csg/csg.html": 3}
+
+
+@pytest.mark.parametrize("name", sorted(DIAGRAMS))
+def test_lessons_show_their_block_diagrams_as_svg(site, name):
+    browser, base = site
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    try:
+        page.goto(base + name, wait_until="load")
+        sizes = page.evaluate("""() => Array.from(document.querySelectorAll('.cell_output img'))
+            .filter(i => i.getAttribute('src').endsWith('.svg'))
+            .map(i => [i.naturalWidth, i.getBoundingClientRect().width])""")
+    finally:
+        page.close()
+    assert len(sizes) >= DIAGRAMS[name], f"{name}: {len(sizes)} SVG diagrams, expected {DIAGRAMS[name]}"
+    assert all(natural > 100 and shown > 100 for natural, shown in sizes), f"{name}: an SVG did not render: {sizes}"
