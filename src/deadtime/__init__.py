@@ -10,7 +10,7 @@ Controllers
     :class:`LinearController`
 Dead-time compensators and PID from the FSP
     :class:`SmithPredictor`, :class:`FilteredSmithPredictor`,
-    :func:`robustness_filter`, :func:`fsp_tuning` (:class:`FSPDesign`),
+    :func:`robustness_filter`, :func:`fsp_discrete_blocks`, :func:`fsp_tuning` (:class:`FSPDesign`),
     :func:`pid_from_fsp` (:class:`SeriesPID`, :class:`PIDController`),
     :func:`first_order_model`
 Constraints
@@ -36,7 +36,7 @@ from .plants import DelayedTF, fopdt, ipdt, parse_plant, ufopdt
 from .discretize import DiscreteModel, IllConditionedModel, as_discrete_model, c2d, zoh_state_space
 from .controller import Analysable, Controller, DiscreteController, LinearController
 from .fsp import FirstOrderModel, FSPDesign, first_order_model, fsp_tuning
-from .smith import FilteredSmithPredictor, SmithPredictor, robustness_filter
+from .smith import FilteredSmithPredictor, SmithPredictor, fsp_discrete_blocks, robustness_filter
 from .pid import PIDController, SeriesPID, pid_from_fsp
 from .gpc import DTCGPC, GPC, QPInfeasible, diophantine
 from .mapping import ConstraintMapping
@@ -61,7 +61,7 @@ __all__ = [
     "DiscreteModel", "c2d", "zoh_state_space", "as_discrete_model", "IllConditionedModel",
     "Controller", "Analysable", "DiscreteController", "LinearController",
     "FirstOrderModel", "FSPDesign", "first_order_model", "fsp_tuning",
-    "FilteredSmithPredictor", "SmithPredictor", "robustness_filter",
+    "FilteredSmithPredictor", "SmithPredictor", "fsp_discrete_blocks", "robustness_filter",
     "PIDController", "SeriesPID", "pid_from_fsp",
     "GPC", "DTCGPC", "QPInfeasible", "diophantine",
     "ConstraintMapping", "output_bounds", "control_interval",

@@ -25,9 +25,9 @@ from .antiwindup import AntiWindupLaw, ControlPath
 from .controller import DiscreteController, DiscreteFilter, LinearController, PathOutputs
 from .discretize import DiscreteModel, as_discrete_model, c2d
 from .polynomials import cancel_common_roots, count_zeros_in_unit_disc, evaluate_z, trim, z_fraction
-from .validation import check_positive
+from .validation import check_positive, check_sampling_period
 
-__all__ = ["FilteredSmithPredictor", "SmithPredictor", "robustness_filter"]
+__all__ = ["FilteredSmithPredictor", "SmithPredictor", "fsp_discrete_blocks", "robustness_filter"]
 
 _UNIT = 1e-9  # a pole with |p| >= 1 - _UNIT counts as on or outside the unit circle
 
@@ -190,6 +190,91 @@ def _unique_with_multiplicity(poles, tol=1e-6):
 
 
 # --------------------------------------------------------------- predictors
+def fsp_discrete_blocks(design, Ts, model=None):
+    """The discrete blocks ``(C, F_r, F)`` of a T0 design of the FSP at ``Ts``, as the predictor runs them.
+
+    The rules of :meth:`FilteredSmithPredictor.from_design` (which calls this
+    function): the primary controller places the delay-free poles at
+    ``z0 = e^{-Ts/T0}`` on the ZOH model, the robustness filter comes from
+    :func:`robustness_filter` for ``beta='exact'`` and is the continuous
+    ``(1 + beta s)/(1 + T_f s)`` by Tustin's method otherwise, and the
+    unstable case adds the reference filter of eq. 2.11. Batch computations
+    (:mod:`deadtime.maps`) call it with a model sampled once for many designs.
+
+    Parameters
+    ----------
+    design : FSPDesign
+        The continuous design (:func:`deadtime.fsp_tuning`).
+    Ts : float
+        Sampling period in seconds, ``> 0``.
+    model : DiscreteModel, optional
+        The ZOH model of ``design.model.plant()`` at ``Ts`` (default: computed
+        here with :func:`deadtime.c2d`).
+
+    Returns
+    -------
+    C : float or tuple of ndarray
+        The primary controller: a gain (integrating model) or ``(num, den)``
+        in powers of ``z^-1``.
+    Fr : tuple of ndarray
+        The robustness filter ``(num, den)`` in powers of ``z^-1``.
+    F : tuple of ndarray or None
+        The reference filter (unstable model only).
+
+    Raises
+    ------
+    ValueError
+        In the unstable case with a fractional dead time, if ``T0`` cannot
+        be placed with a stable third pole.
+
+    Examples
+    --------
+    IPDT ``e^-s/s`` with ``T0 = 1`` s at ``Ts = 0.1`` s: a P controller
+    ``(1 - e^{-Ts/T0})/b`` with ``b = Ts``, and ``F_r`` with unit static gain:
+
+    >>> import deadtime as dt
+    >>> C, Fr, F = dt.fsp_discrete_blocks(dt.fsp_tuning("exp(-s)/s", T0=1.0), 0.1)
+    >>> print(f"{C:.4f} {Fr[0].sum() / Fr[1].sum():.4f}", F)
+    0.9516 1.0000 None
+    """
+    Ts = check_sampling_period(Ts, "Ts")
+    m = design.model
+    model = c2d(m.plant(), Ts) if model is None else model
+    b = float(np.sum(model.b))
+    z0 = np.exp(-Ts / design.T0)
+    F = None
+    if m.kind == "stable":
+        p = np.exp(-Ts / m.T)
+        k = (1 - z0) / b
+        C = (k * np.array([1.0, -p]), np.array([1.0, -1.0]))
+    elif m.kind == "integrating":
+        C = (1 - z0) / b
+    else:
+        p = np.exp(Ts / m.T)
+        b0, b1 = (model.b[0], model.b[1]) if model.b.size > 1 else (model.b[0], 0.0)
+        # (1 - x)(1 - p x) + x (b0 + b1 x)(q0 + q1 x) = (1 - z0 x)^2 (1 - c x): linear in q0, q1, c
+        M = np.array([[b0, 0.0, 1.0], [b1, b0, -2 * z0], [0.0, b1, z0 ** 2]])
+        rhs = np.array([1 + p - 2 * z0, z0 ** 2 - p, 0.0])
+        q0, q1, c = np.linalg.solve(M, rhs)
+        if abs(c) >= 1:
+            raise ValueError(
+                f"with a dead time that is not a multiple of Ts, T0 = {design.T0:g} s cannot be placed "
+                f"with a stable third pole (c = {c:.3g}); use a larger T0 or a smaller Ts"
+            )
+        C = (np.array([q0, q1]), np.array([1.0, -1.0]))
+        zr = np.exp(-Ts / design.Tr)
+        F = ((q0 + q1) / (1 - zr) * np.array([1.0, -zr]), np.array([q0, q1]))
+    if design.beta_rule == "exact":
+        Fr = robustness_filter(model, C, design.Tf)
+    else:
+        # Tustin, s = (2/Ts)(1 - z^-1)/(1 + z^-1), on (1 + beta s)/(1 + Tf s)
+        w = 2.0 / Ts
+        num = np.array([1.0 + w * design.beta, 1.0 - w * design.beta])
+        den = np.array([1.0 + w * design.Tf, 1.0 - w * design.Tf])
+        Fr = (num / den[0], den / den[0])
+    return C, Fr, F
+
+
 class FilteredSmithPredictor(PathOutputs, DiscreteController):
     """The filtered Smith predictor of Fig. 2, implemented as Fig. 3 (eq. 2.7).
 
@@ -349,38 +434,8 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
         >>> print(f"{fsp.C[0][0]:.4f} {(1 - np.exp(-0.1)) / 0.1:.4f}")
         0.9516 0.9516
         """
-        import control
-
-        m = design.model
-        model = c2d(m.plant(), Ts)
-        b = float(np.sum(model.b))
-        z0 = np.exp(-Ts / design.T0)
-        F = None
-        if m.kind == "stable":
-            p = np.exp(-Ts / m.T)
-            k = (1 - z0) / b
-            C = (k * np.array([1.0, -p]), np.array([1.0, -1.0]))
-        elif m.kind == "integrating":
-            C = (1 - z0) / b
-        else:
-            p = np.exp(Ts / m.T)
-            b0, b1 = (model.b[0], model.b[1]) if model.b.size > 1 else (model.b[0], 0.0)
-            # (1 - x)(1 - p x) + x (b0 + b1 x)(q0 + q1 x) = (1 - z0 x)^2 (1 - c x): linear in q0, q1, c
-            M = np.array([[b0, 0.0, 1.0], [b1, b0, -2 * z0], [0.0, b1, z0 ** 2]])
-            rhs = np.array([1 + p - 2 * z0, z0 ** 2 - p, 0.0])
-            q0, q1, c = np.linalg.solve(M, rhs)
-            if abs(c) >= 1:
-                raise ValueError(
-                    f"with a dead time that is not a multiple of Ts, T0 = {design.T0:g} s cannot be placed "
-                    f"with a stable third pole (c = {c:.3g}); use a larger T0 or a smaller Ts"
-                )
-            C = (np.array([q0, q1]), np.array([1.0, -1.0]))
-            zr = np.exp(-Ts / design.Tr)
-            F = ((q0 + q1) / (1 - zr) * np.array([1.0, -zr]), np.array([q0, q1]))
-        if design.beta_rule == "exact":
-            Fr = robustness_filter(model, C, design.Tf)
-        else:
-            Fr = control.sample_system(control.tf([design.beta, 1.0], [design.Tf, 1.0]), Ts, method="tustin")
+        model = c2d(design.model.plant(), Ts)
+        C, Fr, F = fsp_discrete_blocks(design, Ts, model)
         fsp = cls(model, C, Fr, F=F, **kwargs)
         fsp.design = design
         return fsp
