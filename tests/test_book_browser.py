@@ -86,6 +86,13 @@ def _open(browser, url):
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda exc: errors.append(f"page error: {exc}"))
     page.goto(url, wait_until="load")
+    # a redirect page (index.html: <meta http-equiv="Refresh" content="0; url=...">) navigates on by
+    # itself: wait until its target has loaded, or the checks below would read a document in transit
+    local = HTML / urlparse(url).path.lstrip("/")
+    if local.is_file():
+        redirect = re.search(r'http-equiv="Refresh" content="\d+; url=([^"]+)"', local.read_text(errors="replace"), re.I)
+        if redirect:
+            page.wait_for_url("**/" + redirect.group(1).split("#")[0], wait_until="load")
     page.wait_for_timeout(300)
     return page, outside, errors
 
