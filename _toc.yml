@@ -25,6 +25,9 @@ parts:
   - caption: A tool for your own process
     chapters:
       - file: book/csps/csps
+  - caption: Choosing a controller
+    chapters:
+      - file: book/choosing/choosing
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time

@@ -33,7 +33,10 @@ def one_at_a_time(m, i, j, controller):
     except RuntimeError:        # margins cannot analyse the FSP of the unstable class near L/tau = 20
         pass
     w = maps.ri_grid(pt["L"])
-    ri = dt.robustness_index(design, pt["plant"], w)
+    try:
+        ri = dt.robustness_index(design, pt["plant"], w)
+    except RuntimeError:        # the same analysis fails there inside robustness_index (see the closing note)
+        return
     for err in m.settings["model_errors"]:
         tau = 0.0 if m.kind == "integrating" else err
         bool(np.all(ri > dt.uncertainty_bound(pt["plant"], w, gain=err, tau=tau, delay=err)))
