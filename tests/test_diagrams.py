@@ -53,6 +53,11 @@ LABELS = {
                      f"F(z{M}1)", "PI/PID", "Predictor", "CSG", "P(z)", f"z{M}1"],
     "future_move_predictor": ["r(k)", "y(k)", "Δu(k)", "ΔuUC*(k+1)", "ṽ", f"l\u0303y(z{M}1)", "l\u0303u₁",
                               f"z{M}1"],
+    "controller_choice": ["a process", "with dead time", "unstable?", "L/τ ≥ 0.68?", "FSP: smaller J,",
+                          "larger DM", "alike:", "compare both", "large model", "error?", "robust tuning",
+                          "T₀/L ≥ 1", "T₀ rule", "gives a PID?", "PID: as good", "as the FSP", "fast tuning",
+                          "T₀/L ≤ 0.5", "L/τ ≥ 1?", "FSP; check DM", "check your own process with",
+                          "deadtime.advisor.recommend", "yes", "no"],
 }
 
 
@@ -163,6 +168,8 @@ def test_layout_is_clean(name):
     ("csg_increment_structure", {"limits": "both"}),
     ("future_move_predictor", {"pid": False}),
     ("back_calculation", {"fontsize": 9}),
+    ("controller_choice", {"fontsize": 9}),
+    ("controller_choice", {"fontsize": 10}),
 ])
 def test_layout_is_clean_with_options(name, kwargs):
     d = getattr(diagrams, name)(**kwargs)
@@ -307,3 +314,38 @@ def test_notebook_displays_svg(tmp_path):
     kinds = [set(o["data"]) for o in second]
     assert {"text/plain"} in kinds and any("image/png" in k for k in kinds)
     assert not any("image/svg+xml" in k for k in kinds)
+
+
+def test_controller_choice_is_a_flowchart():
+    """Start and end terminals, five decisions with a yes and a no each, result boxes, the advisor at the end."""
+    from schemdraw import flow
+
+    from deadtime.advisor import recommend
+    d = diagrams.controller_choice()
+    kinds = [type(e) for e in d.elements]
+    assert kinds.count(flow.Decision) == 5 and kinds.count(flow.Terminal) == 2
+    assert kinds.count(flow.Box) == 8                   # six results and the two tunings
+    texts = _texts(_svg(d))
+    assert texts.count("yes") == 5 and texts.count("no") == 5
+    assert sum(t.endswith("?") for t in texts) == 5     # one question per diamond
+    assert texts[-2:] == ["check your own process with", "deadtime.advisor.recommend"]
+    assert callable(recommend)
+    assert repr(d) == "<deadtime.diagrams.controller_choice>"
+
+
+def test_controller_choice_thresholds_match_the_chapter():
+    """The flowchart's thresholds are those the chapter prints (stored outputs of book/choosing/choosing.ipynb)."""
+    import json
+    import pathlib
+    nb_path = pathlib.Path(__file__).resolve().parents[1] / "book" / "choosing" / "choosing.ipynb"
+    nb = json.loads(nb_path.read_text(encoding="utf-8"))
+    printed = "".join("".join(o.get("text", "")) for c in nb["cells"] if c["cell_type"] == "code"
+                      for o in c.get("outputs", []) if o.get("output_type") == "stream")
+    x_win = re.search(r"from L/tau = ([\d.]+) on the FSP has the smaller J and the larger D_M", printed)
+    assert x_win, "the chapter's claim-4 line is missing from its stored outputs"
+    prose = "".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown")
+    assert "Call a tuning robust when $T_0/L \\ge 1$" in prose
+    assert "Call a tuning fast when $T_0/L \\le 0.5$" in prose
+    texts = _texts(_svg(diagrams.controller_choice()))
+    assert f"L/τ ≥ {x_win.group(1)}?" in texts
+    assert "T₀/L ≥ 1" in texts and "T₀/L ≤ 0.5" in texts

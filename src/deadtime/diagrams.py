@@ -22,6 +22,7 @@ function                           structure (thesis figure)
 :func:`csg_increment_structure`    the CSG's optimal first move for :math:`N_u = 2` (Fig. 33)
 :func:`pid_with_csg`               PI/PID + predictor + CSG (Fig. 36)
 :func:`future_move_predictor`      the predictor of the second move, eq. 5.49 (Fig. 37)
+:func:`controller_choice`          flowchart: PID or FSP, section 3.1.1 over the maps
 =================================  ==========================================================
 
 Every function returns a :class:`schemdraw.Drawing`. With ``ax=None`` the
@@ -73,6 +74,7 @@ __all__ = [
     "csg_increment_structure",
     "pid_with_csg",
     "future_move_predictor",
+    "controller_choice",
 ]
 
 MINUS = "\u2212"          # a real minus sign for the junctions
@@ -149,7 +151,7 @@ class _Canvas:
     def _add(self, segments):
         e = Element()
         e.segments.extend(segments)
-        self.d.add(e.at((0, 0)))
+        self.d.add(e.at((0, 0)).theta(0))
         return e
 
     def text(self, x, y, s, ha="center", va="center", size=None, color=None):
@@ -176,7 +178,7 @@ class _Canvas:
     # blocks ----------------------------------------------------------------------------------
     def block(self, x, y, label, w=1.6, h=1.0, size=None):
         """A box centred at (x, y); label may hold several lines (a list)."""
-        self.d.add(flow.Box(w=w, h=h).at((x, y)).anchor("center"))
+        self.d.add(flow.Box(w=w, h=h).at((x, y)).theta(0).anchor("center"))
         lines = [label] if isinstance(label, str) else list(label)
         step = 0.38 * (size or self.fs) / 12
         y0 = y + step * (len(lines) - 1) / 2
@@ -186,7 +188,7 @@ class _Canvas:
 
     def frac_block(self, x, y, num, den, w=1.8, h=1.1):
         """A box with a fraction num/den drawn with a bar (the SVG writer has no \\frac)."""
-        self.d.add(flow.Box(w=w, h=h).at((x, y)).anchor("center"))
+        self.d.add(flow.Box(w=w, h=h).at((x, y)).theta(0).anchor("center"))
         self._add([Segment([(x - w / 2 + 0.25, y), (x + w / 2 - 0.25, y)], lw=1.0)])
         self.text(x, y + 0.22, num)
         self.text(x, y - 0.24, den)
@@ -194,7 +196,7 @@ class _Canvas:
 
     def saturation(self, x, y, w=1.2, h=1.0, lo=None, hi=None):
         """A box with the saturation characteristic inside; lo and hi label the limits."""
-        self.d.add(flow.Box(w=w, h=h).at((x, y)).anchor("center"))
+        self.d.add(flow.Box(w=w, h=h).at((x, y)).theta(0).anchor("center"))
         a, b = 0.36 * w, 0.3 * h
         self._add([Segment([(x - a, y - b), (x - 0.13 * w, y - b), (x + 0.13 * w, y + b), (x + a, y + b)], lw=1.2),
                    Segment([(x - a, y), (x + a, y)], lw=0.5, color="#888888"),
@@ -1232,4 +1234,131 @@ def future_move_predictor(*, ax=None, fontsize=12, scale=0.5, pid=True):
         c.path(Z.E, Lu.W)
         c.path(Lu.E, (s.x, yu), s.S)
     c.path(s.E, (xend, yy)); c.text(xend - 0.05, yy + 0.15, "$\\Delta u_{UC}^*(k+1)$", ha="right", va="bottom")
+    return c.done()
+
+
+# ----------------------------------------------------------------------------------------------
+# choosing a controller (chapter "PID or an advanced controller?", section 3.1.1)
+
+
+def _lines_at(c, x, y, lines, size=None):
+    """Lines of text stacked and centred on (x, y)."""
+    step = 0.4 * (size or c.fs) / 12
+    y0 = y + step * (len(lines) - 1) / 2
+    for i, line in enumerate(lines):
+        c.text(x, y0 - i * step, line, size=size)
+
+
+def _decision(c, x, y, lines, w=3.4, h=1.7):
+    """A decision diamond centred at (x, y) with its question inside."""
+    c.d.add(flow.Decision(w=w, h=h).at((x, y)).theta(0).anchor("center"))
+    _lines_at(c, x, y, lines)
+    return _Box(x, y, w, h)
+
+
+def _terminal(c, x, y, lines, w, h=1.0):
+    """A start or end terminal (rounded ends) centred at (x, y)."""
+    c.d.add(flow.Terminal(w=w, h=h).at((x, y)).theta(0).anchor("center"))
+    _lines_at(c, x, y, lines)
+    return _Box(x, y, w, h)
+
+
+def controller_choice(*, ax=None, fontsize=12, scale=0.5):
+    """A decision flowchart: a PID or a filtered Smith predictor, as the chapter's maps of process space answer.
+
+    It sums up the findings of the chapter "PID or an advanced controller?",
+    which compares the PID and the FSP of the :math:`T_0` rules (section 2.1.3)
+    over maps of :math:`L/\\tau` and :math:`T_0/L` and tests the four claims
+    of section 3.1.1: for unstable processes the FSP wins on :math:`J` and
+    :math:`D_M` at every tuning from :math:`L/\\tau = 0.68` on, while below the
+    two are alike; a robust tuning (:math:`T_0/L \\ge 1`, what a large model
+    error calls for) makes the PID as good as the FSP, except where the
+    :math:`T_0` rule gives no PID (slow tunings of delay-dominant stable
+    processes); a fast tuning (:math:`T_0/L \\le 0.5`, possible with an
+    accurate model) lets the FSP cut :math:`J`, at the cost of a delay margin
+    about half the PID's for delay-dominant processes. Every path ends at
+    :func:`deadtime.advisor.recommend`, which decides for one given process.
+    The thresholds are those the chapter computes; the flowchart does not
+    recompute them.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes or None, optional
+        Axes to draw on. ``None`` (the default) builds the drawing on
+        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
+    fontsize : float, optional
+        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
+        points; to enlarge a diagram, raise ``scale`` instead.
+    scale : float, optional
+        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+
+    Returns
+    -------
+    schemdraw.Drawing
+        The diagram.
+
+    Examples
+    --------
+    >>> from deadtime import diagrams
+    >>> d = diagrams.controller_choice()
+    >>> b"advisor.recommend" in d.get_imagedata("svg")
+    True
+    """
+    c = _Canvas(ax, fontsize, scale, "controller_choice")
+    A, B, C, D = 0.0, 4.4, 8.8, 13.2          # columns
+    bw, bh = 3.5, 1.2                         # result boxes
+    y0, y1, y2, y3, y4 = 0.0, -2.2, -4.2, -6.4, -10.6
+    yend = -14.6
+    xbus = D + bw / 2 + 0.7
+
+    def yes_no(start, end, word, side):
+        """An arrow start -> end with its yes/no word beside it (side 'above' or 'right')."""
+        c.path(start, end)
+        if side == "above":
+            c.text((start[0] + end[0]) / 2, start[1] + 0.12, word, va="bottom", size=c.fs * 0.85)
+        else:
+            c.text(start[0] + 0.12, (start[1] + end[1]) / 2, word, ha="left", size=c.fs * 0.85)
+
+    def to_bus(box, dot=True):
+        c.path(box.E, (xbus, box.y), arrow=False)
+        if dot:
+            c.dot(xbus, box.y)
+
+    S = _terminal(c, A, y0, ["a process", "with dead time"], w=3.4, h=1.1)
+    D1 = _decision(c, A, y1, ["unstable?"], w=3.0, h=1.4)
+    c.path(S.S, D1.N)
+    # unstable processes (claim 4)
+    D1b = _decision(c, B, y1, ["$L/\\tau$ ≥ 0.68?"], w=3.4, h=1.4)
+    yes_no(D1.E, D1b.W, "yes", "above")
+    R1 = c.block(C + 0.2, y1, ["FSP: smaller $J$,", "larger $D_M$"], w=bw, h=bh)
+    c.text(R1.x, R1.S[1] - 0.15, "$D_M$ tiny from $L/\\tau$ = 3", va="top", size=c.fs * 0.8)
+    yes_no(D1b.E, R1.W, "yes", "above")
+    R2 = c.block(B, y2, ["alike:", "compare both"], w=3.0, h=bh)
+    yes_no(D1b.S, R2.N, "no", "right")
+    # stable and integrating: the model error sets how fast one may tune (claims 1-3)
+    D2 = _decision(c, A, y3, ["large model", "error?"], w=3.6, h=1.9)
+    yes_no(D1.S, D2.N, "no", "right")
+    Rb = c.block(B, y3, ["robust tuning", "$T_0/L$ ≥ 1"], w=3.2, h=bh)
+    yes_no(D2.E, Rb.W, "yes", "above")
+    D3 = _decision(c, C + 0.2, y3, ["$T_0$ rule", "gives a PID?"], w=3.6, h=1.8)
+    c.path(Rb.E, D3.W)
+    R3 = c.block(D, y3, ["PID: as good", "as the FSP"], w=bw, h=bh)
+    yes_no(D3.E, R3.W, "yes", "above")
+    R4 = c.block(C + 0.2, y3 - 2.1, ["FSP: the only", "design here"], w=bw, h=bh)
+    yes_no(D3.S, R4.N, "no", "right")
+    Fa = c.block(A, y4, ["fast tuning", "$T_0/L$ ≤ 0.5"], w=3.2, h=bh)
+    yes_no(D2.S, Fa.N, "no", "right")
+    D4 = _decision(c, B, y4, ["delay dominant,", "$L/\\tau$ ≥ 1?"], w=4.3, h=2.0)
+    c.path(Fa.E, D4.W)
+    R5 = c.block(C + 0.2, y4, ["FSP; check $D_M$", "(about half)"], w=bw, h=bh)
+    yes_no(D4.E, R5.W, "yes", "above")
+    R6 = c.block(B, y4 - 2.2, ["FSP: much", "smaller $J$"], w=3.0, h=bh)
+    yes_no(D4.S, R6.N, "no", "right")
+    # every result leads to the advisor
+    to_bus(R1, dot=False)                   # the bus starts at the top result
+    for box in (R2, R3, R4, R5, R6):
+        to_bus(box)
+    E = _terminal(c, (A + xbus) / 2, yend, ["check your own process with", "deadtime.advisor.recommend"],
+                  w=6.4, h=1.1)
+    c.path((xbus, R1.y), (xbus, yend), E.E)
     return c.done()
