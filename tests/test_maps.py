@@ -45,6 +45,15 @@ def _rel(a, b):
     return abs(a - b) / abs(b)
 
 
+def _each_design(m):
+    """Every (i, j, point, controller) of a map, the point rebuilt one at a time (ProcessMap.point)."""
+    for i in range(m.x.size):
+        for j in range(m.t0.size):
+            pt = m.point(i, j)
+            for c in maps.CONTROLLERS:
+                yield i, j, pt, c
+
+
 def _ill_conditioned(kind, x, controller):
     """The unstable class's FSP beyond L/tau = 2: beta ~ tau e^{L/tau}, where margins' Nyquist count breaks down."""
     return kind == "unstable" and controller == "fsp" and x > 2.0
@@ -55,33 +64,30 @@ def _ill_conditioned(kind, x, controller):
 def test_margins_equal_the_one_at_a_time_margins(sampled, kind):
     m = sampled[kind]
     checked = 0
-    for i in range(m.x.size):
-        for j in range(m.t0.size):
-            pt = m.point(i, j)
-            for c in maps.CONTROLLERS:
-                design = pt[c]
-                assert m.valid[c][i, j] == (design is not None)
-                if design is None:
-                    assert np.isnan(m.DM[c][i, j])
-                    continue
-                try:
-                    ref = dt.margins(design, pt["plant"])
-                except RuntimeError:             # margins cannot count C_eq's unstable poles (L/tau ~ 20)
-                    assert _ill_conditioned(kind, m.x[i], c)
-                    continue
-                assert m.Ms[c][i, j] == pytest.approx(ref.Ms, rel=REL)
-                assert m.n_crossovers[c][i, j] == len(ref.crossovers)
-                if _ill_conditioned(kind, m.x[i], c):
-                    # margins says unstable or undetermined; the nominal FSP is stable by construction
-                    assert m.stable[c][i, j] == 1 and ref.stable is not True
-                    continue
-                assert m.stable[c][i, j] == {True: 1, False: 0, None: -1}[ref.stable]
-                if np.isfinite(ref.DM) and ref.DM > 0:
-                    assert m.DM[c][i, j] == pytest.approx(ref.DM, rel=REL)
-                    assert m.wc[c][i, j] == pytest.approx(ref.wc, rel=REL)
-                else:
-                    assert m.DM[c][i, j] == ref.DM
-                checked += 1
+    for i, j, pt, c in _each_design(m):
+        design = pt[c]
+        assert m.valid[c][i, j] == (design is not None)
+        if design is None:
+            assert np.isnan(m.DM[c][i, j])
+            continue
+        try:
+            ref = dt.margins(design, pt["plant"])
+        except RuntimeError:             # margins cannot count C_eq's unstable poles (L/tau ~ 20)
+            assert _ill_conditioned(kind, m.x[i], c)
+            continue
+        assert m.Ms[c][i, j] == pytest.approx(ref.Ms, rel=REL)
+        assert m.n_crossovers[c][i, j] == len(ref.crossovers)
+        if _ill_conditioned(kind, m.x[i], c):
+            # margins says unstable or undetermined; the nominal FSP is stable by construction
+            assert m.stable[c][i, j] == 1 and ref.stable is not True
+            continue
+        assert m.stable[c][i, j] == {True: 1, False: 0, None: -1}[ref.stable]
+        if np.isfinite(ref.DM) and ref.DM > 0:
+            assert m.DM[c][i, j] == pytest.approx(ref.DM, rel=REL)
+            assert m.wc[c][i, j] == pytest.approx(ref.wc, rel=REL)
+        else:
+            assert m.DM[c][i, j] == ref.DM
+        checked += 1
     assert checked >= 6
 
 
@@ -100,30 +106,27 @@ def test_fsp_of_an_unstable_process_is_stable_where_margins_says_not():
 def test_J_equals_simulate_and_performance_index(sampled, kind):
     m = sampled[kind]
     checked = 0
-    for i in range(m.x.size):
-        for j in range(m.t0.size):
-            pt = m.point(i, j)
-            for c in maps.CONTROLLERS:
-                if pt[c] is None:
-                    assert np.isnan(m.J[c][i, j])
-                    continue
-                ctrl = pt[c].controller(pt["Ts"])
-                if not np.isfinite(m.J[c][i, j]):
-                    # an unstable sampled loop: J is infinite; the exact sampled-loop test agrees
-                    assert m.J[c][i, j] == np.inf
-                    assert dt.margins(ctrl, pt["plant"], exact_dm=False).stable is False
-                    continue
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    res = dt.simulate(pt["plant"], ctrl, pt["t_end"], r=dt.step(pt["r_step"], at=0.0),
-                                      q=dt.step(pt["q_step"], at=pt["t_p"]))
-                assert res.t.size == round(pt["t_end"] / pt["Ts"]) + 1
-                ref = dt.performance_index(res, t_r=0.0, t_p=pt["t_p"], L=pt["L"], per_sample=True)
-                # beyond L/tau = 15 the unstable class's FSP has beta > 1e7 tau and J > 1e8: both paths lose digits
-                rel = 1e-3 if (_ill_conditioned(kind, m.x[i], c) and m.x[i] > 15) else REL
-                assert m.J[c][i, j] == pytest.approx(ref, rel=rel)
-                assert m.settled[c][i, j]
-                checked += 1
+    for i, j, pt, c in _each_design(m):
+        if pt[c] is None:
+            assert np.isnan(m.J[c][i, j])
+            continue
+        ctrl = pt[c].controller(pt["Ts"])
+        if not np.isfinite(m.J[c][i, j]):
+            # an unstable sampled loop: J is infinite; the exact sampled-loop test agrees
+            assert m.J[c][i, j] == np.inf
+            assert dt.margins(ctrl, pt["plant"], exact_dm=False).stable is False
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = dt.simulate(pt["plant"], ctrl, pt["t_end"], r=dt.step(pt["r_step"], at=0.0),
+                              q=dt.step(pt["q_step"], at=pt["t_p"]))
+        assert res.t.size == round(pt["t_end"] / pt["Ts"]) + 1
+        ref = dt.performance_index(res, t_r=0.0, t_p=pt["t_p"], L=pt["L"], per_sample=True)
+        # beyond L/tau = 15 the unstable class's FSP has beta > 1e7 tau and J > 1e8: both paths lose digits
+        rel = 1e-3 if (_ill_conditioned(kind, m.x[i], c) and m.x[i] > 15) else REL
+        assert m.J[c][i, j] == pytest.approx(ref, rel=rel)
+        assert m.settled[c][i, j]
+        checked += 1
     assert checked >= 6
 
 

@@ -202,9 +202,9 @@ def default_cache_dir():
     >>> saved = os.environ.pop("DEADTIME_MAPS_CACHE", None)
     >>> default_cache_dir().parts[-2:]
     ('deadtime', 'maps')
-    >>> os.environ["DEADTIME_MAPS_CACHE"] = "/tmp/my-maps"
-    >>> str(default_cache_dir())
-    '/tmp/my-maps'
+    >>> os.environ["DEADTIME_MAPS_CACHE"] = "my-maps"        # relative: resolved from the working directory
+    >>> default_cache_dir().name
+    'my-maps'
     >>> _ = os.environ.pop("DEADTIME_MAPS_CACHE") if saved is None else os.environ.update(DEADTIME_MAPS_CACHE=saved)
     """
     import pathlib
