@@ -281,6 +281,31 @@ def _check_choice(name, value, allowed):
 # dead-time compensators (section 2.1)
 
 
+# The options and the return value every diagram function shares, written once and put into each
+# docstring by @_diagram (numpydoc and the doctests read the finished __doc__).
+_OPTIONS_DOC = """    ax : matplotlib.axes.Axes or None, optional
+        Axes to draw on. ``None`` (the default) builds the drawing on
+        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
+    fontsize : float, optional
+        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
+        points; to enlarge a diagram, raise ``scale`` instead.
+    scale : float, optional
+        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+"""
+_RETURNS_DOC = """    Returns
+    -------
+    schemdraw.Drawing
+        The diagram.
+"""
+
+
+def _diagram(func):
+    func.__doc__ = (func.__doc__.replace("    <drawing options>\n", _OPTIONS_DOC)
+                    .replace("    <returns the drawing>\n", _RETURNS_DOC))
+    return func
+
+
+@_diagram
 def smith_predictor(*, ax=None, fontsize=12, scale=0.5, disturbance=True):
     """The Smith predictor (thesis Fig. 1): two copies of the model feed the controller the predicted output.
 
@@ -291,21 +316,11 @@ def smith_predictor(*, ax=None, fontsize=12, scale=0.5, disturbance=True):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     disturbance : bool, optional
         Draw the load disturbance :math:`q` at the plant input (default True).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -419,6 +434,7 @@ def _fsp(c, *, discrete, disturbances, form):
     return c
 
 
+@_diagram
 def filtered_smith_predictor(*, ax=None, fontsize=12, scale=0.5, disturbances=True):
     """The discrete filtered Smith predictor (thesis Fig. 2): the prediction error passes through :math:`F_r`.
 
@@ -429,21 +445,11 @@ def filtered_smith_predictor(*, ax=None, fontsize=12, scale=0.5, disturbances=Tr
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     disturbances : bool, optional
         Draw the load disturbance :math:`q` and the output disturbance :math:`n` (default True).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -457,6 +463,7 @@ def filtered_smith_predictor(*, ax=None, fontsize=12, scale=0.5, disturbances=Tr
     return _fsp(c, discrete=True, disturbances=disturbances, form="Fr").done()
 
 
+@_diagram
 def fsp_implementation(*, ax=None, fontsize=12, scale=0.5, disturbances=True):
     """The FSP as it is implemented (thesis Fig. 3): :math:`y_p = S u + F_r y`, with :math:`S` stable.
 
@@ -467,21 +474,11 @@ def fsp_implementation(*, ax=None, fontsize=12, scale=0.5, disturbances=True):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     disturbances : bool, optional
         Draw the load disturbance :math:`q` and the output disturbance :math:`n` (default True).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -495,6 +492,7 @@ def fsp_implementation(*, ax=None, fontsize=12, scale=0.5, disturbances=True):
     return _fsp(c, discrete=True, disturbances=disturbances, form="S").done()
 
 
+@_diagram
 def fsp_continuous(*, ax=None, fontsize=12, scale=0.5, disturbances=True):
     """The continuous-time filtered Smith predictor (thesis Fig. 4), the basis of the PID tuning of sec. 2.1.3.
 
@@ -505,21 +503,11 @@ def fsp_continuous(*, ax=None, fontsize=12, scale=0.5, disturbances=True):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     disturbances : bool, optional
         Draw the load disturbance :math:`q` and the output disturbance :math:`n` (default True).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -569,6 +557,7 @@ def _two_dof(c, Fl, Cl, Pl, t, disturbances, note=None, Fw=1.6, Cw=1.6):
     return c
 
 
+@_diagram
 def fsp_two_dof(*, ax=None, fontsize=12, scale=0.5, disturbances=True, formulas=True):
     """The FSP's equivalent two-degree-of-freedom loop (thesis Fig. 5, eq. 2.12).
 
@@ -579,23 +568,13 @@ def fsp_two_dof(*, ax=None, fontsize=12, scale=0.5, disturbances=True, formulas=
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     disturbances : bool, optional
         Draw the load disturbance :math:`q` and the output disturbance :math:`n` (default True).
     formulas : bool, optional
         Write :math:`C_{eq}` and :math:`F_{eq}` under the loop (default True).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -616,6 +595,7 @@ def fsp_two_dof(*, ax=None, fontsize=12, scale=0.5, disturbances=True, formulas=
 # model predictive control (section 2.2)
 
 
+@_diagram
 def mpc_structure(*, ax=None, fontsize=12, scale=0.5):
     """The structure of a predictive controller (thesis Fig. 8): model, optimiser, and the receding horizon.
 
@@ -627,19 +607,9 @@ def mpc_structure(*, ax=None, fontsize=12, scale=0.5):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -674,6 +644,7 @@ def mpc_structure(*, ax=None, fontsize=12, scale=0.5):
     return c.done()
 
 
+@_diagram
 def gpc_two_dof(*, ax=None, fontsize=12, scale=0.5, disturbances=False, formulas=True):
     """The unconstrained GPC as a linear two-degree-of-freedom loop (eqs. 5.40-5.41; also eqs. 2.45-2.46).
 
@@ -684,23 +655,13 @@ def gpc_two_dof(*, ax=None, fontsize=12, scale=0.5, disturbances=False, formulas
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     disturbances : bool, optional
         Draw a load disturbance :math:`q` and an output disturbance :math:`n` (default False).
     formulas : bool, optional
         Write the polynomial forms of :math:`C_{GPC}` and :math:`F_{GPC}` under the loop (default True).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -724,6 +685,7 @@ def gpc_two_dof(*, ax=None, fontsize=12, scale=0.5, disturbances=False, formulas
 # input constraints (section 2.3)
 
 
+@_diagram
 def saturated_loop(*, ax=None, fontsize=12, scale=0.5):
     """A discrete loop whose actuator saturates (thesis Fig. 9): the plant gets :math:`u_r`, not :math:`u`.
 
@@ -734,19 +696,9 @@ def saturated_loop(*, ax=None, fontsize=12, scale=0.5):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -772,6 +724,7 @@ def saturated_loop(*, ax=None, fontsize=12, scale=0.5):
     return c.done()
 
 
+@_diagram
 def back_calculation(*, ax=None, fontsize=12, scale=0.5):
     """Back-calculation anti-windup on a parallel PID (thesis Fig. 10, eqs. 2.53-2.58).
 
@@ -782,19 +735,9 @@ def back_calculation(*, ax=None, fontsize=12, scale=0.5):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -867,6 +810,7 @@ def _nonlinear_loop(c, s1, x_first, saturation, feedback_y=-1.7):
     return C, xu, xr
 
 
+@_diagram
 def input_nonlinearity_loop(*, ax=None, fontsize=12, scale=0.5, saturation=False):
     """A discrete loop with an input nonlinearity and measurement noise (thesis Fig. 11).
 
@@ -876,22 +820,12 @@ def input_nonlinearity_loop(*, ax=None, fontsize=12, scale=0.5, saturation=False
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     saturation : bool, optional
         Draw the nonlinearity as a saturation between :math:`u_{\\min}` and
         :math:`u_{\\max}` instead of a block :math:`\\phi(\\cdot)` (default False).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -920,6 +854,7 @@ def _governor_lines(c, G, xu, xr):
     c.text(G.x - 0.38, yb_ + 0.1, "$u_r(k)$", ha="left", va="bottom", size=c.fs * 0.9)
 
 
+@_diagram
 def error_recalculation(*, ax=None, fontsize=12, scale=0.5, saturation=False):
     """Error recalculation anti-windup (thesis Fig. 12, eqs. 2.62-2.63): the error is replaced by :math:`e^*`.
 
@@ -931,22 +866,12 @@ def error_recalculation(*, ax=None, fontsize=12, scale=0.5, saturation=False):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     saturation : bool, optional
         Draw the nonlinearity as a saturation between :math:`u_{\\min}` and
         :math:`u_{\\max}` instead of a block :math:`\\phi(\\cdot)` (default False).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -969,6 +894,7 @@ def error_recalculation(*, ax=None, fontsize=12, scale=0.5, saturation=False):
     return c.done()
 
 
+@_diagram
 def reference_governor(*, ax=None, fontsize=12, scale=0.5, saturation=False):
     """The reference governor (thesis Fig. 14, eqs. 2.71-2.72): the reference is replaced by :math:`r^*`.
 
@@ -980,22 +906,12 @@ def reference_governor(*, ax=None, fontsize=12, scale=0.5, saturation=False):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     saturation : bool, optional
         Draw the nonlinearity as a saturation between :math:`u_{\\min}` and
         :math:`u_{\\max}` instead of a block :math:`\\phi(\\cdot)` (default False).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -1032,6 +948,7 @@ _CSG_LIMITS = {
 }
 
 
+@_diagram
 def csg_increment_structure(*, ax=None, fontsize=12, scale=0.5, limits="increment"):
     """The control signal governor's optimal first move for :math:`N_u = 2` (thesis Fig. 33, eqs. 5.15-5.18).
 
@@ -1043,23 +960,13 @@ def csg_increment_structure(*, ax=None, fontsize=12, scale=0.5, limits="incremen
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     limits : {'increment', 'magnitude', 'both'}, optional
         Which limits the saturations and the gain stand for: increment
         limits (Fig. 33, eqs. 5.17-5.18, the default), magnitude limits
         (eqs. 5.22-5.25) or both (eqs. 5.32-5.35, Algorithm 7).
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -1105,6 +1012,7 @@ def csg_increment_structure(*, ax=None, fontsize=12, scale=0.5, limits="incremen
     return c.done()
 
 
+@_diagram
 def pid_with_csg(*, ax=None, fontsize=12, scale=0.5):
     """The PI/PID derived from the GPC, with its predictor and the CSG (thesis Fig. 36, section 5.3.3).
 
@@ -1116,19 +1024,9 @@ def pid_with_csg(*, ax=None, fontsize=12, scale=0.5):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -1181,6 +1079,7 @@ def pid_with_csg(*, ax=None, fontsize=12, scale=0.5):
     return c.done()
 
 
+@_diagram
 def future_move_predictor(*, ax=None, fontsize=12, scale=0.5, pid=True):
     """The predictor of the second unconstrained move (thesis Fig. 37, eqs. 5.49-5.51).
 
@@ -1191,22 +1090,12 @@ def future_move_predictor(*, ax=None, fontsize=12, scale=0.5, pid=True):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
     pid : bool, optional
         Draw the branch in :math:`\\Delta u(k-1)` (PID, the default); False
         gives the PI's predictor, which has no such term.
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
@@ -1263,6 +1152,7 @@ def _terminal(c, x, y, lines, w, h=1.0):
     return _Box(x, y, w, h)
 
 
+@_diagram
 def controller_choice(*, ax=None, fontsize=12, scale=0.5):
     """A decision flowchart: a PID or a filtered Smith predictor, as the chapter's maps of process space answer.
 
@@ -1283,19 +1173,9 @@ def controller_choice(*, ax=None, fontsize=12, scale=0.5):
 
     Parameters
     ----------
-    ax : matplotlib.axes.Axes or None, optional
-        Axes to draw on. ``None`` (the default) builds the drawing on
-        schemdraw's SVG canvas, which Jupyter displays as ``image/svg+xml``.
-    fontsize : float, optional
-        Font size of the labels in points, 6 to 40 (default 12). The layout is made for 9 to 12
-        points; to enlarge a diagram, raise ``scale`` instead.
-    scale : float, optional
-        Inches per drawing unit, 0.1 to 3 (default 0.5); sets the size of the SVG.
+    <drawing options>
 
-    Returns
-    -------
-    schemdraw.Drawing
-        The diagram.
+    <returns the drawing>
 
     Examples
     --------
