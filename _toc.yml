@@ -28,6 +28,8 @@ parts:
   - caption: Choosing a controller
     chapters:
       - file: book/choosing/choosing
+        sections:
+          - file: book/choosing/which_controller
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time

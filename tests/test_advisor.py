@@ -277,3 +277,73 @@ def test_summary_repr_and_plots(lag_robust):
 def test_bad_input_names_the_parameter(process, kwargs, exc, match):
     with pytest.raises(exc, match=match):
         advisor.recommend(process, **kwargs)
+
+
+# ------------------------------------------------------------ reading a map instead of searching
+@pytest.fixture(scope="module")
+def row_maps():
+    """Rows of the maps on recommend()'s T0/L range (0.1-10, 61 values: a step of 8 %)."""
+    t0 = np.logspace(-1, 1, 61)
+    return {k: maps.process_map(k, x=[0.2, 1.0, 5.0] if k != "unstable" else [0.2, 1.0], t0=t0,
+                                model_errors=(0.02, 0.10), cache=False, progress=False) for k in maps.KINDS}
+
+
+MAP_CASES = [("stable", 0.2, 0.10, {"DM_min": "1L"}), ("stable", 0.2, 0.10, {"Ms_max": 2.0}),
+             ("stable", 5.0, 0.10, {"DM_min": "1L"}), ("stable", 1.0, 0.10, {"Ms_max": 1.4}),
+             ("integrating", 1.0, 0.10, {"Ms_max": 2.0}), ("integrating", 1.0, 0.10, {"DM_min": "1L"}),
+             ("unstable", 0.2, 0.10, {"Ms_max": 2.0}), ("unstable", 1.0, 0.02, {"DM_min": 0.1})]
+
+
+@pytest.mark.parametrize("kind, x, error, req", MAP_CASES)
+def test_the_map_reading_agrees_with_the_search_and_with_margins(row_maps, kind, x, error, req):
+    pmap = row_maps[kind]
+    got = advisor.recommend_from_map(pmap, x, model_error=error, **req)
+    ref = advisor.recommend((1.0, 1.0, x, kind), model_error=error, **req)
+    assert got.source == "map" and ref.source == "search"
+    step = float(pmap.t0[1] / pmap.t0[0])
+    plant = got.plant
+    for a, b in ((got.pid, ref.pid), (got.fsp, ref.fsp)):
+        assert a.met and b.met
+        # the map's first grid value that meets the requirement lies within one grid step above the search's
+        # T0 (which its bisection finds to 0.2 %)
+        assert b.T0 / 1.002 <= a.T0 <= b.T0 * step * 1.002, (a.name, a.T0, b.T0)
+        # and its indices are those of the design, computed afresh one at a time
+        m = dt.margins(a.design, plant)
+        assert a.DM == pytest.approx(m.DM, rel=1e-6) and a.Ms == pytest.approx(m.Ms, rel=1e-6)
+    # the rule then decides alike, except within a few per cent of its 10 % threshold
+    gain = 1 - ref.fsp.J / ref.pid.J
+    if abs(gain - 0.10) > 0.04:
+        assert got.structure == ref.structure, (got.reason, ref.reason)
+
+
+def test_the_map_reading_picks_the_first_grid_value_that_meets_the_requirement(row_maps):
+    pmap = row_maps["stable"]
+    rec = advisor.recommend_from_map(pmap, 1.0, model_error=0.02, Ms_max=1.7)
+    i = rec.map_point["row"]
+    assert pmap.x[i] == pytest.approx(1.0)
+    for t in (rec.pid, rec.fsp):
+        c = t.structure
+        ok = (pmap.valid[c][i] & (pmap.stable[c][i] == 1) & (pmap.Ms[c][i] <= 1.7) & pmap.ri_ok[c][0, i])
+        j = int(np.flatnonzero(ok)[0])
+        assert t.T0 == pytest.approx(pmap.t0[j] * 1.0)
+        assert t.J == pmap.J[c][i, j] and t.limited_by == "Ms"
+        assert not (pmap.Ms[c][i, j - 1] <= 1.7)
+    assert "read from the stable map: row L/tau = 1" in rec.summary()
+    with pytest.raises(ValueError, match="holds no runs"):
+        rec.plot()
+    ax = rec.plot(on_map=pmap)
+    assert len(ax.lines) >= 2
+    plt.close("all")
+
+
+@pytest.mark.parametrize("args, kwargs, exc, match", [
+    (("not a map", 1.0), {}, TypeError, "pmap must be a deadtime.maps.ProcessMap"),
+    ((None, 30.0), {}, ValueError, "x must lie on the map's axis"),
+    ((None, 1.0), {"model_error": 0.05}, ValueError, "one of the map's model errors"),
+    ((None, 1.0), {"Ms_max": 0.9}, ValueError, "Ms_max"),
+    ((None, 1.0), {"DM_min": "half L"}, ValueError, "DM_min"),
+])
+def test_the_map_reading_names_bad_input(row_maps, args, kwargs, exc, match):
+    args = (row_maps["stable"] if args[0] is None else args[0],) + args[1:]
+    with pytest.raises(exc, match=match):
+        advisor.recommend_from_map(*args, **kwargs)

@@ -215,3 +215,38 @@ def test_lessons_show_their_block_diagrams_as_svg(site, name):
         page.close()
     assert len(sizes) >= DIAGRAMS[name], f"{name}: {len(sizes)} SVG diagrams, expected {DIAGRAMS[name]}"
     assert all(natural > 100 and shown > 100 for natural, shown in sizes), f"{name}: an SVG did not render: {sizes}"
+
+
+def test_which_controller_answers_as_the_library_reads_the_maps(site):
+    """The kernel-free "which controller?" grid: each setting clicked shows the table the library computes."""
+    import warnings
+
+    from deadtime import advisor
+    from deadtime.widgets import advice_maps
+
+    browser, base = site
+    x, errors = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0), (0.02, 0.10, 0.20)
+    reqs = ({"Ms_max": 1.4}, {"Ms_max": 1.7}, {"Ms_max": 2.0}, {"DM_min": "0.5L"}, {"DM_min": "1L"})
+    kinds = ("stable", "integrating", "unstable")
+    rows = advice_maps(x, errors)
+    with _visit(browser, base + "book/choosing/which_controller.html", "which-controller") as (page, outside, errors_):
+        block = page.locator("#which-controller")
+        seen_marks, seen_maps = set(), set()
+        for ci, xi, ei, ri in ((0, 3, 0, 2), (0, 6, 1, 4), (1, 2, 2, 0), (2, 1, 0, 3), (2, 7, 1, 2)):
+            for p, j in enumerate((ci, xi, ei, ri)):
+                block.locator(f'label[for="which-controller-p{p}-{j}"]').click()
+            shown = block.locator("pre.dtx-advice:visible")
+            assert shown.count() == 1
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)
+                ref = advisor.recommend_from_map(rows[kinds[ci]], x[xi], model_error=errors[ei], **reqs[ri])
+            assert shown.inner_text().strip() == ref.summary(), (ci, xi, ei, ri)
+            maps_shown = block.locator("img.dtx-map:visible")
+            assert maps_shown.count() == 1 and kinds[ci] in maps_shown.get_attribute("alt")
+            seen_maps.add(maps_shown.get_attribute("alt"))
+            dots = block.locator(".dtx-mark:visible .dtx-dot")
+            assert dots.count() == sum(t.design is not None for t in (ref.pid, ref.fsp))
+            assert block.locator(".dtx-mark:visible .dtx-chosen").count() == 1
+            seen_marks.add(tuple(dots.nth(k).get_attribute("style") for k in range(dots.count())))
+        assert len(seen_maps) == 3 and len(seen_marks) == 5, "the map or the marks did not move"
+        assert outside == [] and errors_ == []

@@ -166,3 +166,91 @@ def test_grid_explorer_draws_every_setting_and_switches_by_css_alone():
     with pytest.raises(ValueError, match="start"):
         grid_explorer(draw, {"L": [0.6]}, start={"L": 0.7})
     assert margins_readout(dt.margins(5.0, "exp(-s)/(s+1)")) == "unstable loop"
+
+
+# ------------------------------------------------------------ which controller for my process?
+def test_recommend_grid_writes_every_answer_the_map_reading_gives():
+    import html as _html
+    import re
+
+    from deadtime import advisor
+    from deadtime.widgets import advice_maps, recommend_grid
+
+    x, errors = (0.2, 5.0), (0.02, 0.10)
+    reqs = ({"Ms_max": 2.0}, {"DM_min": "1L"})
+    tables = advice_maps(x, errors)
+    page = recommend_grid(x=x, errors=errors, requirements=reqs, name="adv-test", background=tables).data
+    answers = re.findall(r'<pre class="dtx-advice dtx-t-(\d)-(\d)-(\d)-(\d)" data-setting="[^"]*">(.*?)</pre>', page,
+                         flags=re.S)
+    assert len(answers) == 3 * 2 * 2 * 2
+    kinds = ("stable", "integrating", "unstable")
+    for ci, xi, ei, ri, text in answers:
+        with _quiet():
+            ref = advisor.recommend_from_map(tables[kinds[int(ci)]], x[int(xi)], model_error=errors[int(ei)],
+                                             **reqs[int(ri)])
+        assert _html.unescape(text) == ref.summary()
+        # each answer is shown by exactly one rule, with one marker block per answer
+        assert page.count(f".dtx-t-{ci}-{xi}-{ei}-{ri} {{display: block;}}") == 1
+        assert page.count(f'class="dtx-mark dtx-k-{ci}-{xi}-{ei}-{ri}"') == 1
+    assert page.count('<img class="dtx-map') == 3 and "<script" not in page
+    # the first shown: stable, the x nearest 1 (here 0.2), error 2 %, Ms <= 2
+    assert 'id="adv-test-p0-0" checked' in page and 'id="adv-test-p3-0" checked' in page
+
+
+def _quiet():
+    import contextlib
+    import warnings
+
+    @contextlib.contextmanager
+    def cm():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            yield
+    return cm()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"x": ()}, "x must give 1 to 12 values"),
+    ({"x": (30.0,)}, r"x must give 1 to 12 values in \[0.05, 20\]"),
+    ({"errors": ()}, "errors must give 1 to 6"),
+    ({"requirements": ({"Ms": 2.0},)}, "one-key mappings"),
+    ({"requirements": ()}, "at least one requirement"),
+    ({"start": {"colour": "red"}}, "start has unknown keys"),
+])
+def test_recommend_grid_names_bad_input(kwargs, match):
+    from deadtime.widgets import recommend_grid
+
+    with pytest.raises(ValueError, match=match):
+        recommend_grid(**kwargs)
+
+
+def test_recommend_explorer_recommends_reports_bad_input_and_takes_a_plant_string():
+    import contextlib
+    import io
+
+    import matplotlib.pyplot as plt
+
+    from deadtime.widgets import recommend_explorer
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        box = recommend_explorer(process="1, 1, 0.2", requirement="DM >= (x L)", value=1.0, on_map=False)
+        process, kind, error = box.children[0].children
+        button, message = box.children[2], box.children[3]
+        button.click()
+        assert message.value == "recommended: PID", message.value      # the docstring example of recommend
+        assert box.recommendation.pid.T0 == pytest.approx(0.2359, abs=1e-4)
+        process.value = "1, one, 0.2"
+        button.click()
+        assert message.value.startswith("error: process: K, tau, L must be three numbers")
+        process.value = "1, 1, -0.2"
+        button.click()
+        assert message.value.startswith("error: L (dead time, seconds) must be")
+        process.value = "exp(-2*s)/((3*s+1)*(s+1))"
+        button.click()
+        assert message.value.startswith("recommended: ")
+        rec = box.recommendation
+        assert rec.reduced and "reduced, step-response fit error" in rec.summary()
+        process.value = "exp(-2*s)/(3*s+1)); import os"
+        button.click()
+        assert message.value.startswith("error: ") and box.recommendation is None
+    plt.close("all")

@@ -63,7 +63,7 @@ from .signals import step
 from .simulate import SimulationDiverged, simulate
 from .validation import ParameterTypeError, check_integer, check_positive, check_real
 
-__all__ = ["Tuning", "Recommendation", "recommend", "reduce_to_first_order"]
+__all__ = ["Tuning", "Recommendation", "recommend", "recommend_from_map", "reduce_to_first_order"]
 
 _KINDS = ("stable", "integrating", "unstable")
 _STRUCTURES = ("pid", "fsp")
@@ -185,6 +185,11 @@ class Recommendation:
         (``{"pid": {...}, "fsp": {...}}`` with ``stable``, ``DM``, ``Ms`` from
         :func:`deadtime.margins` and ``J`` of the same experiment); None when
         no reduction was made (the model is the plant).
+    source : {"search", "map"}
+        ``"search"``: :func:`recommend` searched ``T0`` with the one-at-a-time
+        functions; ``"map"``: :func:`recommend_from_map` read the tunings off a
+        row of a :class:`deadtime.maps.ProcessMap` (``T0/L`` on the map's grid,
+        no runs stored; ``map_point`` then also holds ``row``, the row's index).
 
     Examples
     --------
@@ -212,6 +217,7 @@ class Recommendation:
     experiment: dict
     map_point: dict
     on_plant: dict = None
+    source: str = "search"
 
     @property
     def chosen(self):
@@ -273,6 +279,9 @@ class Recommendation:
         lines.append("requirement: " + ", ".join(parts))
         lines.append(f"J: reference step {self.experiment['r_step']:.3g} at t = 0, load step "
                      f"{self.experiment['q_step']:.3g} at t_p, Ts = {self.Ts:.4g} s, per-sample scale")
+        if self.source == "map":
+            lines.append(f"read from the {m.kind} map: row {self.map_point['x_label']} = {self.map_point['x']:.4g}, "
+                         "T0/L on the map's grid (the first grid value that meets the requirement)")
         lines.append(f"{'':4} {'T0 (s)':>9} {'T0/L':>7} {'J':>10} {'DM (s)':>9} {'Ms':>7} {'R_I/dP':>8} "
                      f"{'met':>4}  limited by")
         for t in (self.pid, self.fsp):
@@ -322,6 +331,9 @@ class Recommendation:
                             ms=8, label=f"{t.name} (T0 = {t.T0:.3g} s)")
             ax.legend(fontsize="small", loc="upper right")
             return ax
+        if self.pid.run is None and self.fsp.run is None:
+            raise ValueError("this recommendation holds no runs (it was read from a map): pass on_map= to draw "
+                             "its point, or simulate rec.controller() yourself")
         drawn = False
         for t, style in ((self.pid, "-"), (self.fsp, "--")):
             if t.run is None:
@@ -550,21 +562,23 @@ class _Evaluator:
                 with np.errstate(divide="ignore"):
                     rim = float(np.min(ri / self.dP)) if np.any(self.dP > 0) else math.inf
                 out["ri_margin"] = rim
-                terms = {"R_I": rim}
-                if self.DM_min is not None:
-                    terms["DM"] = mg.DM / self.DM_min
-                if self.Ms_max is not None:
-                    terms["Ms"] = self.Ms_max / mg.Ms
-                worst = min(terms, key=terms.get)
-                out["slack"] = terms[worst]
-                met = (rim > 1.0 and (self.DM_min is None or mg.DM >= self.DM_min)
-                       and (self.Ms_max is None or mg.Ms <= self.Ms_max))
-                out["met"] = bool(met)
-                out["limited_by"] = worst
+                out["slack"], out["limited_by"], out["met"] = _judge(rim, mg.DM, mg.Ms, self.DM_min, self.Ms_max)
             else:
                 out["limited_by"] = "stability"
         self.cache[key] = out
         return out
+
+
+def _judge(ri_margin, DM, Ms, DM_min, Ms_max):
+    """(slack, worst term, met) of one stable tuning: each term is >= 1 when its requirement holds."""
+    terms = {"R_I": ri_margin}
+    if DM_min is not None:
+        terms["DM"] = DM / DM_min
+    if Ms_max is not None:
+        terms["Ms"] = Ms_max / Ms
+    worst = min(terms, key=terms.get)
+    met = ri_margin > 1.0 and (DM_min is None or DM >= DM_min) and (Ms_max is None or Ms <= Ms_max)
+    return terms[worst], worst, bool(met)
 
 
 def _search(ev, L, lo, hi, n, rtol):
@@ -937,3 +951,141 @@ def _decide(m, pid, fsp, found, min_improvement, given):
     best = "FSP" if s_fsp > s_pid else "PID"
     return best, (f"neither structure meets the requirement {where}; the {best} comes closest "
                   f"(robustness slack {max(s_pid, s_fsp):.3f}, 1 would meet it).")
+
+
+# ------------------------------------------------------------------ from a map
+def recommend_from_map(pmap, x, *, model_error=None, DM_min=None, Ms_max=None, min_improvement=0.10):
+    """The advice of :func:`recommend` read off one row of a map, without computing anything new.
+
+    A :class:`deadtime.maps.ProcessMap` already holds, for every ``T0/L`` of
+    its grid, ``Ms``, ``DM``, the robust-stability test ``R_I > dP`` for its
+    model errors and ``J`` of both structures, for the normalised processes
+    ``K = tau = 1`` s. This takes the row nearest to ``x`` (on the log axis),
+    picks for each structure the first ``T0/L`` of the grid (the fastest) that
+    meets the requirement, and applies the rule of :func:`recommend` to the
+    two. It is how the HTML book answers "which controller?" without a
+    kernel: the answer is that of the map's process, with ``T0/L`` only as
+    fine as the map's grid (a step of 7.5 % on the default 40-point axis), so
+    :func:`recommend` on the same process finds the same structure and a
+    ``T0`` at most one grid step faster.
+
+    Parameters
+    ----------
+    pmap : ProcessMap
+        A map of :func:`deadtime.maps.process_map`.
+    x : float
+        ``L/tau`` (``L`` in seconds for the integrating class) of the process,
+        inside the map's axis; the nearest row is used.
+    model_error : float, optional
+        The relative error in gain, time constant and dead time, one of the
+        map's ``settings["model_errors"]`` (default the first: 2 % on the
+        default maps).
+    DM_min : float or str, optional
+        Minimum delay margin, seconds of the map's process (``> 0``) or a
+        multiple of its dead time written ``"0.5L"``.
+    Ms_max : float, optional
+        Maximum sensitivity, ``> 1``; default 2.0 if ``DM_min`` is not given
+        either (as :func:`recommend`).
+    min_improvement : float, optional
+        As in :func:`recommend`, in ``[0, 1)``; default 0.10.
+
+    Returns
+    -------
+    Recommendation
+        With ``source == "map"``, the tunings' ``run`` and ``margins`` None,
+        and ``map_point["row"]`` the row used.
+
+    Raises
+    ------
+    TypeError
+        If ``pmap`` is not a ``ProcessMap``.
+    ValueError
+        For ``x`` outside the map's axis, a ``model_error`` the map does not
+        hold, or a requirement out of range.
+
+    Examples
+    --------
+    The delay-dominant process of section 3.1.1, ``e^{-5s}/(s + 1)``, on a
+    one-row map with 21 values of ``T0/L`` from 0.1 to 10, with the
+    requirement ``DM >= 1 L`` (:func:`recommend` finds ``T0/L`` = 0.166 and
+    0.272 and a J ratio of 0.47):
+
+    >>> import numpy as np
+    >>> from deadtime import advisor, maps
+    >>> m = maps.process_map("stable", x=[5.0], t0=np.logspace(-1, 1, 21), cache=False, progress=False)
+    >>> rec = advisor.recommend_from_map(m, 5.0, DM_min="1L")
+    >>> print(f"{rec.structure}: T0/L PID {rec.pid.T0 / 5:.3f}, FSP {rec.fsp.T0 / 5:.3f}, "
+    ...       f"J ratio {rec.fsp.J / rec.pid.J:.2f}")
+    FSP: T0/L PID 0.200, FSP 0.316, J ratio 0.58
+    """
+    from .maps import ProcessMap
+
+    if not isinstance(pmap, ProcessMap):
+        raise ParameterTypeError(f"pmap must be a deadtime.maps.ProcessMap; got a {type(pmap).__name__}")
+    x = check_positive("x (L/tau, or L for the integrating class)", x)
+    xs = np.asarray(pmap.x, dtype=float)
+    if not xs.min() * (1 - 1e-9) <= x <= xs.max() * (1 + 1e-9):
+        raise ValueError(f"x must lie on the map's axis [{xs.min():g}, {xs.max():g}]; got {x:g}")
+    i = int(np.argmin(np.abs(np.log(xs) - math.log(x))))
+    errors = list(pmap.settings["model_errors"])
+    if model_error is None:
+        k = 0
+    else:
+        model_error = check_real("model_error", model_error, low=0.0, high=1.0, high_open=True)
+        hits = [n for n, e in enumerate(errors) if abs(e - model_error) <= 1e-12]
+        if not hits:
+            raise ValueError(f"model_error must be one of the map's model errors {errors}; got {model_error:g}")
+        k = hits[0]
+    err = float(errors[k])
+    s = pmap.settings
+    point = pmap.point(i, 0)
+    plant, L = point["plant"], point["L"]
+    m = first_order_model(plant, name="the map's process")
+    DMm = _dm_min(DM_min, L)
+    if Ms_max is not None:
+        Ms_max = check_real("Ms_max (maximum sensitivity)", Ms_max, low=1.0, low_open=True)
+    elif DMm is None:
+        Ms_max = 2.0
+    min_improvement = check_real("min_improvement", min_improvement, low=0.0, high=1.0, high_open=True)
+
+    found, tunings = {}, {}
+    t0 = np.asarray(pmap.t0, dtype=float)
+    for c in _STRUCTURES:
+        rows = []
+        for j in range(t0.size):
+            ok = bool(pmap.valid[c][i, j])
+            if not ok:
+                rows.append({"design": False, "slack": -math.inf, "met": False, "limited_by": "design"})
+            elif pmap.stable[c][i, j] != 1 or not np.isfinite(pmap.J[c][i, j]):
+                rows.append({"design": True, "slack": -math.inf, "met": False, "limited_by": "stability"})
+            else:
+                slack, worst, met = _judge(float(pmap.ri_margin[c][k, i, j]), float(pmap.DM[c][i, j]),
+                                           float(pmap.Ms[c][i, j]), DMm, Ms_max)
+                rows.append({"design": True, "slack": slack, "met": met, "limited_by": worst})
+        ok = [j for j, r in enumerate(rows) if r["met"]]
+        if ok:
+            j = ok[0]
+            limited = "range" if j == 0 else rows[j - 1]["limited_by"]
+        else:
+            cands = [j for j, r in enumerate(rows) if r["design"]]
+            j = max(cands, key=lambda n: rows[n]["slack"]) if cands else None
+            limited = rows[j]["limited_by"] if j is not None else "design"
+        found[c] = {"slack": rows[j]["slack"] if j is not None else -math.inf}
+        if j is None:
+            tunings[c] = Tuning(c, None, math.nan, False, limited_by="design")
+            continue
+        design = pmap.point(i, j)[c]
+        tunings[c] = Tuning(c, design, float(t0[j]) * L, rows[j]["met"], DM=float(pmap.DM[c][i, j]),
+                            Ms=float(pmap.Ms[c][i, j]), wc=float(pmap.wc[c][i, j]),
+                            ri_margin=float(pmap.ri_margin[c][k, i, j]), J=float(pmap.J[c][i, j]),
+                            settled=bool(pmap.settled[c][i, j]), limited_by=limited)
+    pid, fsp = tunings["pid"], tunings["fsp"]
+    structure, reason = _decide(m, pid, fsp, found, min_improvement, False)
+    xi = float(xs[i])
+    map_point = {"kind": m.kind, "x": xi, "x_label": "L" if m.kind == "integrating" else "L/tau",
+                 "t0": {c: tunings[c].T0 / L for c in _STRUCTURES}, "inside": True, "row": i}
+    requirement = {"DM_min": DMm, "Ms_max": Ms_max, "model_error": _model_error(err, m.kind),
+                   "min_improvement": min_improvement}
+    experiment = {"r_step": s["r_step"], "q_step": s["q_step"], "t_p": math.nan, "t_end": math.nan}
+    return Recommendation(structure, reason, m, plant, False, 0.0, pid, fsp, requirement, float(pmap.Ts[i]),
+                          experiment, map_point, None, source="map")

@@ -29,7 +29,8 @@ from .simulate import label_time_axes, shade_active, simulate
 __all__ = ["dead_time_figure", "dead_time_explorer", "sampling_figure", "sampling_explorer",
            "fsp_figure", "fsp_explorer", "pid_fsp_figure", "pid_fsp_explorer", "gpc_figure", "gpc_explorer",
            "antiwindup_figure", "antiwindup_explorer", "mapping_figure", "mapping_explorer",
-           "csg_figure", "csg_explorer", "grid_explorer", "margins_readout"]
+           "csg_figure", "csg_explorer", "grid_explorer", "margins_readout", "advice_maps", "recommend_grid",
+           "recommend_explorer"]
 
 
 def _pi(Kc, Ti):
@@ -1411,10 +1412,7 @@ def grid_explorer(draw, grid, *, readout=None, fixed=None, start=None, dpi=72, n
         if n not in grid or v not in values[names.index(n)]:
             raise ValueError(f"start: {n} = {v!r} is not a value of the grid")
         first[names.index(n)] = values[names.index(n)].index(v)
-    if name is None:
-        _GRID_COUNTER[0] += 1
-        name = f"dtx{_GRID_COUNTER[0]}"
-    uid = "".join(ch if ch.isalnum() else "-" for ch in str(name))
+    uid = _grid_uid(name)
     states, rules = [], []
     for combo in itertools.product(*[range(len(v)) for v in values]):
         setting = {n: values[i][j] for i, (n, j) in enumerate(zip(names, combo))}
@@ -1433,31 +1431,56 @@ def grid_explorer(draw, grid, *, readout=None, fixed=None, start=None, dpi=72, n
                       f'<img alt="{_html.escape(label)}" src="data:image/png;base64,'
                       f'{base64.b64encode(buf.getvalue()).decode()}"/>'
                       f'<p class="dtx-readout">{_html.escape(text)}</p></div>')
-        checked = f"#{uid} > " + "".join(f".dtx-p{i}-{j}:checked ~ " for i, j in enumerate(combo))
-        rules.append(f"{checked}.dtx-states .dtx-s-{key} {{display: block;}}")
-    inputs, controls = [], []
+        rules.append(f"{_checked(uid, combo)}.dtx-states .dtx-s-{key} {{display: block;}}")
+    inputs, controls, button_rules = _radio_controls(uid, names, values, first)
+    style = (_control_style(uid) + f"#{uid} .dtx-state {{display: none;}}"
+             f"#{uid} .dtx-state img {{max-width: 100%;}}"
+             f"#{uid} .dtx-readout {{font-family: monospace; margin: 0.2em 0 0 0;}}" + "".join(rules + button_rules))
+    body = (f'<div class="dtx-explorer" id="{uid}"><style>{style}</style>{inputs}{controls}'
+            f'<div class="dtx-states">{"".join(states)}</div></div>')
+    return HTML(body)
+
+
+def _grid_uid(name):
+    """A stable id for a CSS-switched block (numbered in order when no name is given)."""
+    if name is None:
+        _GRID_COUNTER[0] += 1
+        name = f"dtx{_GRID_COUNTER[0]}"
+    return "".join(ch if ch.isalnum() else "-" for ch in str(name))
+
+
+def _checked(uid, combo):
+    """The CSS selector prefix that holds when button ``combo[i]`` of every parameter ``i`` is checked."""
+    return f"#{uid} > " + "".join(f".dtx-p{i}-{j}:checked ~ " for i, j in enumerate(combo))
+
+
+def _button_text(v):
+    return f"{v:g}" if isinstance(v, (int, float)) else str(v)
+
+
+def _radio_controls(uid, names, values, first):
+    """(inputs, controls, rules): one radio group per parameter, its buttons, and the rules that light them."""
+    import html as _html
+
+    inputs, controls, rules = [], [], []
     for i, (n, vals) in enumerate(zip(names, values)):
         buttons = []
         for j, v in enumerate(vals):
             iid = f"{uid}-p{i}-{j}"
             inputs.append(f'<input type="radio" class="dtx-p{i}-{j}" name="{uid}-p{i}" id="{iid}"'
                           f'{" checked" if j == first[i] else ""}/>')
-            buttons.append(f'<label for="{iid}">{_html.escape(f"{v:g}" if isinstance(v, (int, float)) else str(v))}'
-                           "</label>")
+            buttons.append(f'<label for="{iid}">{_html.escape(_button_text(v))}</label>')
             rules.append(f'#{uid} > .dtx-p{i}-{j}:checked ~ .dtx-controls label[for="{iid}"] '
                          "{background: #1f6fb2; color: white;}")
         controls.append(f'<div class="dtx-param"><span class="dtx-name">{_html.escape(n)}</span> {"".join(buttons)}</div>')
-    style = (f"#{uid} > input {{position: absolute; opacity: 0; pointer-events: none;}}"
-             f"#{uid} .dtx-state {{display: none;}}"
-             f"#{uid} .dtx-controls label {{display: inline-block; padding: 2px 8px; margin: 2px; border: 1px solid #999;"
-             " border-radius: 4px; cursor: pointer; font-size: 0.85em;}"
-             f"#{uid} .dtx-name {{display: inline-block; min-width: 5em; font-weight: bold;}}"
-             f"#{uid} .dtx-state img {{max-width: 100%;}}"
-             f"#{uid} .dtx-readout {{font-family: monospace; margin: 0.2em 0 0 0;}}" + "".join(rules))
-    body = (f'<div class="dtx-explorer" id="{uid}"><style>{style}</style>{"".join(inputs)}'
-            f'<div class="dtx-controls">{"".join(controls)}</div>'
-            f'<div class="dtx-states">{"".join(states)}</div></div>')
-    return HTML(body)
+    return "".join(inputs), f'<div class="dtx-controls">{"".join(controls)}</div>', rules
+
+
+def _control_style(uid):
+    return (f"#{uid} > input {{position: absolute; opacity: 0; pointer-events: none;}}"
+            f"#{uid} .dtx-controls label {{display: inline-block; padding: 2px 8px; margin: 2px; border: 1px solid #999;"
+            " border-radius: 4px; cursor: pointer; font-size: 0.85em;}"
+            f"#{uid} .dtx-name {{display: inline-block; min-width: 5em; font-weight: bold;}}")
 
 
 def margins_readout(m, setting=None) -> str:
@@ -1485,3 +1508,356 @@ def margins_readout(m, setting=None) -> str:
     if m.stable is False:
         return "unstable loop"
     return f"PM = {m.PM:.1f} deg, DM = {m.DM:.2f} s, Ms = {m.Ms:.2f}"
+
+
+# ------------------------------------------------------------------ which controller for my process?
+_ADVICE_T0 = (0.1, 10.0, 81)          # T0/L axis of the advice tables: recommend()'s range, a step of 5.9 %
+
+
+def _requirement_label(req):
+    if "Ms_max" in req:
+        return f"Ms ≤ {req['Ms_max']:g}"
+    v = req["DM_min"]
+    return f"DM ≥ {v.replace('L', ' L')}" if isinstance(v, str) else f"DM ≥ {v:g} s"
+
+
+def _check_requirements(requirements):
+    out = []
+    for req in requirements:
+        if not (isinstance(req, dict) and len(req) == 1 and set(req) <= {"Ms_max", "DM_min"}):
+            raise ValueError("requirements must be one-key mappings {'Ms_max': value} or {'DM_min': value}; "
+                             f"got {req!r}")
+        out.append(dict(req))
+    if not out:
+        raise ValueError("requirements must hold at least one requirement")
+    return out
+
+
+def advice_maps(x=(0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0), errors=(0.02, 0.10, 0.20), *, progress=False):
+    """The maps behind :func:`recommend_grid`: one row per ``x`` and a fine ``T0/L`` axis, per process class.
+
+    Each class gets a :func:`deadtime.maps.process_map` over the given rows
+    and 81 values of ``T0/L`` from 0.1 to 10 (the range
+    :func:`deadtime.advisor.recommend` searches, a step of 5.9 %), for the
+    given model errors; the maps are cached on disk like every map.
+
+    Parameters
+    ----------
+    x : sequence of float
+        The rows: ``L/tau`` (``L`` in seconds for the integrating class), each
+        in ``[0.05, 20]``.
+    errors : sequence of float
+        Relative model errors (gain, time constant and dead time alike), each
+        in ``[0, 1)``.
+    progress : bool, optional
+        Show a progress bar while a map is computed (default False).
+
+    Returns
+    -------
+    dict of str to ProcessMap
+        ``"stable"``, ``"integrating"``, ``"unstable"``.
+
+    Examples
+    --------
+    >>> m = advice_maps(x=(1.0,), errors=(0.02,))
+    >>> m["stable"].t0.size, float(m["stable"].t0[0]), float(m["stable"].t0[-1])
+    (81, 0.1, 10.0)
+    """
+    from .maps import KINDS, process_map
+
+    lo, hi, n = _ADVICE_T0
+    t0 = np.logspace(math.log10(lo), math.log10(hi), n)
+    return {k: process_map(k, x=list(x), t0=t0, model_errors=tuple(errors), progress=progress) for k in KINDS}
+
+
+def _advice_background(pmap, *, figsize=(5.6, 3.9), dpi=90):
+    """(PNG bytes, to_fraction): the J-ratio map of a class on fixed axes, and where a point lands in the image."""
+    import io
+
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FormatStrFormatter
+
+    fig = plt.figure(figsize=figsize, dpi=dpi)
+    ax = fig.add_axes([0.13, 0.14, 0.62, 0.76])
+    cax = fig.add_axes([0.80, 0.14, 0.03, 0.76])
+    art = pmap.plot("J", ax=ax, cases=False)
+    bar = fig.colorbar(art, cax=cax, label="$J$ FSP / PID")
+    plain = FormatStrFormatter("%.2g")
+    bar.ax.yaxis.set_major_formatter(plain)
+    bar.ax.yaxis.set_minor_formatter(plain)
+    lo, hi, _ = _ADVICE_T0
+    ax.set_ylim(lo, hi)
+    ax.set_xlim(0.04, 25.0)
+    ax.set_title(f"{pmap.kind}: where the two tunings sit", fontsize="medium")
+    fig.canvas.draw()
+    W, H = fig.canvas.get_width_height()
+
+    def to_fraction(x, y):
+        px, py = ax.transData.transform((x, y))
+        return 100.0 * px / W, 100.0 * (1.0 - py / H)
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return buf.getvalue(), to_fraction
+
+
+def recommend_grid(*, x=(0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0), errors=(0.02, 0.10, 0.20),
+                   requirements=({"Ms_max": 1.4}, {"Ms_max": 1.7}, {"Ms_max": 2.0}, {"DM_min": "0.5L"},
+                                 {"DM_min": "1L"}),
+                   start=None, background=None, dpi=90, name=None):
+    """"Which controller for my process?" without a kernel: every answer of a grid, switched by CSS.
+
+    For each process class, row ``x``, model error and requirement, the
+    advice of :func:`deadtime.advisor.recommend_from_map` is read off the maps
+    of :func:`advice_maps` (nothing is simulated here) and written as the
+    table of :meth:`~deadtime.advisor.Recommendation.summary`. The block shows
+    the J-ratio map of the chosen class (the chapter's 40 × 40 map), with the
+    two tunings marked on it (circle: PID, square: FSP, filled: the one
+    recommended), and the table under it. As :func:`grid_explorer`, the
+    buttons are radio inputs switched by CSS: no script and nothing loaded
+    from outside, so it works in the HTML book.
+
+    Parameters
+    ----------
+    x : sequence of float
+        ``L/tau`` values offered (``L`` in seconds for the integrating class,
+        whose answers scale with ``L``), in ``[0.05, 20]``, at most 12.
+    errors : sequence of float
+        Model errors offered (relative, in gain, time constant and dead time
+        alike), at most 6.
+    requirements : sequence of dict
+        One-key mappings ``{"Ms_max": value}`` or ``{"DM_min": value}`` (seconds
+        or ``"0.5L"``), at most 8.
+    start : dict, optional
+        The setting shown first, with keys ``"class"``, ``"x"``, ``"error"``,
+        ``"requirement"`` (an index into ``requirements``); default the stable
+        class, ``x = 1``, the first error, the requirement ``Ms <= 2`` if
+        offered.
+    background : dict of str to ProcessMap, optional
+        The maps drawn behind the markers, one per class; default the
+        chapter's maps (:func:`deadtime.maps.process_maps` with its defaults).
+    dpi : int, optional
+        Resolution of the map images (default 90).
+    name : str, optional
+        A stable id for the block (default: numbered in order).
+
+    Returns
+    -------
+    IPython.display.HTML
+        ``.data`` is the HTML text; each answer is a ``pre.dtx-advice``
+        element with ``data-setting`` naming its setting.
+
+    Raises
+    ------
+    ValueError
+        For an empty or too large axis, an ``x`` outside ``[0.05, 20]`` or a
+        malformed requirement.
+
+    Examples
+    --------
+    >>> rows = advice_maps(x=(1.0,), errors=(0.02,))
+    >>> html = recommend_grid(x=(1.0,), errors=(0.02,), requirements=({"Ms_max": 2.0},), background=rows).data
+    >>> html.count('<pre class="dtx-advice '), "recommended: FSP" in html
+    (3, True)
+    """
+    import base64
+    import html as _html
+    import itertools
+    import warnings
+
+    from IPython.display import HTML
+
+    from .advisor import recommend_from_map
+    from .maps import KINDS, process_maps
+
+    xs = [float(v) for v in x]
+    errs = [float(e) for e in errors]
+    reqs = _check_requirements(requirements)
+    if not xs or len(xs) > 12 or not all(0.05 <= v <= 20.0 for v in xs):
+        raise ValueError(f"x must give 1 to 12 values in [0.05, 20]; got {x!r}")
+    if not errs or len(errs) > 6:
+        raise ValueError(f"errors must give 1 to 6 model errors; got {errors!r}")
+    if len(reqs) > 8:
+        raise ValueError(f"requirements must give at most 8 requirements; got {len(reqs)}")
+    tables = advice_maps(xs, errs)
+    if background is None:
+        background = process_maps(progress=False)
+    elif not (isinstance(background, dict) and set(KINDS) <= set(background)):
+        raise ValueError(f"background must map each class {KINDS} to a ProcessMap; got {background!r}")
+    names = ["class", "L/τ (L)", "model error", "requirement"]
+    values = [list(KINDS), xs, [f"{100 * e:g} %" for e in errs], [_requirement_label(r) for r in reqs]]
+    start = dict(start or {})
+    unknown = set(start) - {"class", "x", "error", "requirement"}
+    if unknown:
+        raise ValueError(f"start has unknown keys {sorted(unknown)}; use class, x, error, requirement")
+    default_req = next((k for k, r in enumerate(reqs) if r.get("Ms_max") == 2.0), 0)
+    first = [KINDS.index(start.get("class", "stable")),
+             int(np.argmin(np.abs(np.log(xs) - math.log(start.get("x", 1.0))))),
+             errs.index(start["error"]) if "error" in start else 0,
+             int(start.get("requirement", default_req))]
+    uid = _grid_uid(name)
+    images, markers, texts, rules = [], [], [], []
+    for ci, kind in enumerate(KINDS):
+        png, where = _advice_background(background[kind], dpi=dpi)
+        images.append(f'<img class="dtx-map dtx-m-{ci}" alt="{kind} map of J FSP/PID" '
+                      f'src="data:image/png;base64,{base64.b64encode(png).decode()}"/>')
+        rules.append(f"#{uid} > .dtx-p0-{ci}:checked ~ .dtx-stage .dtx-m-{ci} {{display: block;}}")
+        for combo in itertools.product(range(len(xs)), range(len(errs)), range(len(reqs))):
+            xi, ei, ri = combo
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)   # "neither meets": the table says so
+                rec = recommend_from_map(tables[kind], xs[xi], model_error=errs[ei], **reqs[ri])
+            key = f"{ci}-{xi}-{ei}-{ri}"
+            label = f"{kind}, {rec.map_point['x_label']} = {xs[xi]:g}, error {100 * errs[ei]:g} %, {values[3][ri]}"
+            dots = []
+            for t, shape in ((rec.pid, "pid"), (rec.fsp, "fsp")):
+                if t.design is None:
+                    continue
+                left, top = where(rec.map_point["x"], t.T0 / rec.model.L)
+                fill = " dtx-chosen" if t is rec.chosen else ""
+                dots.append(f'<span class="dtx-dot dtx-{shape}{fill}" title="{t.name}: T0/L = {t.T0 / rec.model.L:.3g}"'
+                            f' style="left: {left:.2f}%; top: {top:.2f}%;"></span>')
+            markers.append(f'<div class="dtx-mark dtx-k-{key}">{"".join(dots)}</div>')
+            texts.append(f'<pre class="dtx-advice dtx-t-{key}" data-setting="{_html.escape(label)}">'
+                         f"{_html.escape(rec.summary())}</pre>")
+            sel = _checked(uid, (ci,) + combo)
+            rules.append(f"{sel}.dtx-stage .dtx-k-{key}, {sel}.dtx-texts .dtx-t-{key} {{display: block;}}")
+    inputs, controls, button_rules = _radio_controls(uid, names, values, first)
+    style = (_control_style(uid) +
+             f"#{uid} .dtx-stage {{position: relative; display: inline-block; max-width: 100%;}}"
+             f"#{uid} .dtx-map, #{uid} .dtx-mark, #{uid} .dtx-advice {{display: none;}}"
+             f"#{uid} .dtx-map {{max-width: 100%;}}"
+             f"#{uid} .dtx-mark {{position: absolute; inset: 0; pointer-events: none;}}"
+             f"#{uid} .dtx-dot {{position: absolute; width: 11px; height: 11px; margin: -6px 0 0 -6px;"
+             " border: 2px solid black; background: white;}"
+             f"#{uid} .dtx-pid {{border-radius: 50%;}}"
+             f"#{uid} .dtx-chosen {{background: black;}}"
+             f"#{uid} .dtx-advice {{font-size: 0.8em; overflow-x: auto; margin: 0.3em 0 0 0;}}"
+             + "".join(rules + button_rules))
+    legend = ('<p class="dtx-legend">circle: PID, square: FSP, filled: the one recommended; the table is read '
+              "off a map row (T0/L on a grid of 81 values from 0.1 to 10), not computed for your exact process.</p>")
+    body = (f'<div class="dtx-advisor" id="{uid}"><style>{style}</style>{inputs}{controls}'
+            f'<div class="dtx-stage">{"".join(images)}{"".join(markers)}</div>{legend}'
+            f'<div class="dtx-texts">{"".join(texts)}</div></div>')
+    return HTML(body)
+
+
+def recommend_explorer(process="1, 1, 0.5", kind="stable", model_error=0.02, requirement="Ms <=", value=2.0, *,
+                       on_map=True):
+    """Build the interactive "which controller for my process?" of :func:`deadtime.advisor.recommend`.
+
+    The process is typed either as ``K, tau, L`` (three numbers; ``tau`` is
+    ignored for the integrating class) or as a plant string of the CSPS tool
+    (``"2*exp(-3*s)/((4*s+1)*(s+1))"``, reduced to a first-order model when it
+    is not one). With the model error and one requirement (``Ms <=``, ``DM >=``
+    in seconds, or ``DM >=`` in dead times), *Recommend* runs
+    :func:`~deadtime.advisor.recommend` and shows its table, the responses of
+    both tunings and the process's point on the chapter's map of its class.
+    Bad input is reported under the controls (the message names the field);
+    nothing is evaluated as code. Returns an ``ipywidgets`` box; display it in
+    JupyterLab. :func:`recommend_grid` is its twin for the HTML book.
+
+    Parameters
+    ----------
+    process : str, optional
+        Initial text of the process field (default ``"1, 1, 0.5"``).
+    kind : {"stable", "integrating", "unstable"}, optional
+        Initial class for ``K, tau, L`` input.
+    model_error : float, optional
+        Initial relative model error, in ``[0, 0.5]`` (default 0.02).
+    requirement : {"Ms <=", "DM >= (s)", "DM >= (x L)"}, optional
+        Initial kind of requirement.
+    value : float, optional
+        Initial value of the requirement (default 2.0).
+    on_map : bool, optional
+        Also draw the process on the map of its class (default True; the
+        first time, the map is computed, about 10 s, unless it is cached).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The controls (process, class, model error, requirement, value, the
+        button), the message line and the output area. After each press its
+        attribute ``recommendation`` holds the last
+        :class:`~deadtime.advisor.Recommendation` (None before, or after bad
+        input).
+
+    Examples
+    --------
+    >>> import contextlib, io
+    >>> with contextlib.redirect_stdout(io.StringIO()):
+    ...     box = recommend_explorer()
+    >>> [c.description for c in box.children[0].children]
+    ['process', 'class', 'model error']
+    >>> box.children[3].value           # the message line: what to do
+    'Type a process and press Recommend.'
+    """
+    import ipywidgets as ipw
+    import matplotlib.pyplot as plt
+
+    from .advisor import recommend
+
+    kinds = ("stable", "integrating", "unstable")
+    reqs = ("Ms <=", "DM >= (s)", "DM >= (x L)")
+    if kind not in kinds:
+        raise ValueError(f"kind must be one of {kinds}; got {kind!r}")
+    if requirement not in reqs:
+        raise ValueError(f"requirement must be one of {reqs}; got {requirement!r}")
+    tp = ipw.Text(value=str(process), description="process", placeholder="K, tau, L  or  exp(-2*s)/(3*s+1)",
+                  layout=ipw.Layout(width="22em"))
+    dk = ipw.Dropdown(options=kinds, value=kind, description="class")
+    se = ipw.BoundedFloatText(value=float(model_error), min=0.0, max=0.5, step=0.01, description="model error")
+    dr = ipw.Dropdown(options=reqs, value=requirement, description="requirement")
+    fv = ipw.FloatText(value=float(value), description="value")
+    go = ipw.Button(description="Recommend", button_style="primary")
+    msg = ipw.Label(value="Type a process and press Recommend.")
+    out = ipw.Output()
+
+    def read_process(text):
+        parts = [p.strip() for p in text.split(",")]
+        if len(parts) == 3:
+            try:
+                K, tau, L = (float(p) for p in parts)
+            except ValueError:
+                raise ValueError("process: K, tau, L must be three numbers (or type a plant string such as "
+                                 "exp(-2*s)/(3*s+1))") from None
+            return (K, tau if dk.value != "integrating" else 1.0, L, dk.value)
+        return text                                   # a plant string: parsed by the library, never evaluated
+
+    def run(_=None):
+        from .maps import process_map
+
+        out.clear_output()
+        box.recommendation = None
+        msg.value = "computing ..."
+        try:
+            proc = read_process(tp.value)
+            req = {"Ms <=": {"Ms_max": fv.value}, "DM >= (s)": {"DM_min": fv.value},
+                   "DM >= (x L)": {"DM_min": f"{fv.value!r}L" if fv.value > 0 else fv.value}}[dr.value]
+            import warnings
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", UserWarning)
+                rec = recommend(proc, model_error=se.value, **req)
+        except (ValueError, TypeError) as exc:
+            msg.value = f"error: {exc}"
+            return
+        box.recommendation = rec
+        msg.value = f"recommended: {rec.structure}" + (f" ({caught[0].message})" if caught else "")
+        with out:
+            print(rec.summary())
+            fig, axes = plt.subplots(1, 2, figsize=(11.0, 3.8))
+            rec.plot(ax=axes[0])
+            if on_map and rec.map_point["inside"]:
+                rec.plot(ax=axes[1], on_map=process_map(rec.model.kind, progress=True))
+            else:
+                axes[1].set_axis_off()
+                axes[1].text(0.5, 0.5, "this process or its tunings lie outside the map's axes" if on_map
+                             else "(map not drawn: on_map=False)", ha="center", transform=axes[1].transAxes)
+            fig.tight_layout()
+            plt.show()
+
+    box = ipw.VBox([ipw.HBox([tp, dk, se]), ipw.HBox([dr, fv]), go, msg, out])
+    box.recommendation = None
+    go.on_click(run)
+    return box
