@@ -193,13 +193,26 @@ def _unique_with_multiplicity(poles, tol=1e-6):
 def fsp_discrete_blocks(design, Ts, model=None):
     """The discrete blocks ``(C, F_r, F)`` of a T0 design of the FSP at ``Ts``, as the predictor runs them.
 
-    The rules of :meth:`FilteredSmithPredictor.from_design` (which calls this
-    function): the primary controller places the delay-free poles at
-    ``z0 = e^{-Ts/T0}`` on the ZOH model, the robustness filter comes from
-    :func:`robustness_filter` for ``beta='exact'`` and is the continuous
-    ``(1 + beta s)/(1 + T_f s)`` by Tustin's method otherwise, and the
-    unstable case adds the reference filter of eq. 2.11. Batch computations
-    (:mod:`deadtime.maps`) call it with a model sampled once for many designs.
+    The design is redone for the ZOH model ``G_n(z) = b z^{-1}/(1 - p z^{-1})``
+    with the closed-loop pole mapped to ``z0 = e^{-Ts/T0}`` (section 2.1.3 in
+    discrete time):
+
+    * stable: ``C = K'(1 - p z^{-1})/(1 - z^{-1})``, the PI zero on the model
+      pole, ``K' = (1 - z0)/b``;
+    * integrating: ``C = K' = (1 - z0)/b``;
+    * unstable: a PI ``(q0 + q1 z^{-1})/(1 - z^{-1})`` giving the double pole
+      ``z0``, and a reference filter with its pole on the PI zero and its zero
+      at ``e^{-Ts/Tr}`` (eq. 2.11).
+
+    A dead time that is not a multiple of ``Ts`` gives ``B`` two coefficients;
+    ``b`` is then their sum (stable, integrating: the loop stays second order
+    and stable), and the unstable case places a third pole ``c`` as well. With
+    ``beta='exact'`` the robustness filter comes from :func:`robustness_filter`
+    (the continuous rule's conditions, exact for the sampled model); otherwise
+    the continuous ``(1 + beta s)/(1 + T_f s)`` is discretized by Tustin's
+    method. :meth:`FilteredSmithPredictor.from_design` builds the predictor
+    from these blocks; batch computations (:mod:`deadtime.maps`) call this
+    function with a model sampled once for many designs.
 
     Parameters
     ----------
@@ -377,26 +390,10 @@ class FilteredSmithPredictor(PathOutputs, DiscreteController):
     def from_design(cls, design, Ts, **kwargs):
         """Build the discrete FSP of a continuous T0 design (:func:`deadtime.fsp_tuning`, section 2.1.3).
 
-        The design is redone for the ZOH model ``G_n(z) = b z^{-1}/(1 - p z^{-1})``
-        with the closed-loop pole mapped to ``z0 = e^{-Ts/T0}`` (section 2.1.3
-        in discrete time):
-
-        * stable: ``C = K'(1 - p z^{-1})/(1 - z^{-1})``, the PI zero on the model
-          pole, ``K' = (1 - z0)/b``;
-        * integrating: ``C = K' = (1 - z0)/b``;
-        * unstable: a PI ``(q0 + q1 z^{-1})/(1 - z^{-1})`` giving the double pole
-          ``z0``, and a reference filter with its pole on the PI zero and its
-          zero at ``e^{-Ts/Tr}`` (eq. 2.11).
-
-        A dead time that is not a multiple of ``Ts`` gives ``B`` two
-        coefficients; ``b`` is then their sum (stable, integrating: the loop
-        stays second order and stable), and the unstable case places a third
-        pole ``c`` as well.
-
-        With ``beta='exact'`` the robustness filter comes from
-        :func:`robustness_filter` (the continuous rule's conditions, exact for
-        the sampled model); otherwise the continuous ``F_r`` is discretized by
-        Tustin's method. Keyword arguments (``antiwindup``, ``limits``,
+        The design is redone for the ZOH model of ``design.model`` at ``Ts``:
+        :func:`fsp_discrete_blocks` gives the primary controller, the
+        robustness filter and (unstable case) the reference filter, and says
+        by which rules. Keyword arguments (``antiwindup``, ``limits``,
         ``mapping``) go to the constructor.
 
         Parameters
