@@ -175,10 +175,17 @@ def test_searched_tunings_follow_section_3_1_1(process, requirement, structure, 
 
 
 def test_unstable_process_beyond_the_pid_rule_gets_the_fsp():
-    rec = advisor.recommend((1.0, 1.0, 2.5, "unstable"), DM_min="0.01L", T0_range=(0.3, 3.0))
+    rec = advisor.recommend((1.0, 1.0, 2.5, "unstable"), DM_min="0.01L", model_error=0.0, T0_range=(0.3, 3.0))
     assert rec.pid.design is None and rec.structure == "FSP"
-    assert "2 tau" in rec.reason
+    assert "2 tau" in rec.reason and rec.fsp.met and "does not meet" not in rec.reason
     assert "no design" in rec.summary()
+
+
+def test_the_only_structure_that_cannot_meet_the_requirement_is_flagged_and_warns():
+    with pytest.warns(UserWarning, match="the PID has no design and no FSP tuning meets the requirement"):
+        rec = advisor.recommend((1.0, 1.0, 3.0, "unstable"), Ms_max=2.0)
+    assert rec.structure == "FSP" and not rec.fsp.met and rec.fsp.Ms > 2.0
+    assert "does not meet the requirement either" in rec.reason
 
 
 def test_an_unreachable_requirement_warns_and_returns_the_most_robust_tuning():

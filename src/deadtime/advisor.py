@@ -915,9 +915,21 @@ def _decide(m, pid, fsp, found, min_improvement, given):
     if pid.design is None:
         why = ("the PID of eq. 2.20 needs L < 2 tau for an unstable process" if m.kind == "unstable"
                else "the PID rule (eqs. 2.18-2.20) gives no design in the searched T0 range")
-        return "FSP", f"{why}, so the FSP is the only structure of the two."
+        short = ""
+        if not fsp.met:
+            short = (f"; it does not meet {what} either (robustness slack {found['fsp']['slack']:.3f}, 1 would "
+                     "meet it): its most robust tuning is shown")
+            warnings.warn(f"the PID has no design and no FSP tuning meets the requirement; the most robust FSP "
+                          f"tuning found is returned ({fsp.limited_by})", UserWarning, stacklevel=3)
+        return "FSP", f"{why}, so the FSP is the only structure of the two{short}."
     if fsp.design is None:
-        return "PID", "the FSP rule gives no design in the searched T0 range."
+        short = ""
+        if not pid.met:
+            short = (f"; the PID does not meet {what} either (robustness slack {found['pid']['slack']:.3f}, 1 "
+                     "would meet it)")
+            warnings.warn(f"the FSP has no design and no PID tuning meets the requirement; the most robust PID "
+                          f"tuning found is returned ({pid.limited_by})", UserWarning, stacklevel=3)
+        return "PID", f"the FSP rule gives no design in the searched T0 range{short}."
     if pid.met and fsp.met:
         if not (np.isfinite(pid.J) and np.isfinite(fsp.J)):
             better = "FSP" if np.isfinite(fsp.J) else "PID"
