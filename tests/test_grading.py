@@ -587,6 +587,136 @@ def test_expect_helpers():
         grading.expect_array(["a", "b"], [1, 2], name="y")
 
 
+def _failure(fn, *args, **kwargs):
+    """The ExpectationFailed that fn(*args, **kwargs) raises, as (kind, text, hint)."""
+    with pytest.raises(grading.ExpectationFailed) as info:
+        fn(*args, **kwargs)
+    return info.value.kind, info.value.text, info.value.hint
+
+
+def test_expect_tuple():
+    call = "zoh_fopdt(18.7, 13.7, 8, 1)"
+    form = "return the 3 values as a tuple: return b0, a1, d"
+    parts = ("b0", "a1", "d")
+    assert grading.expect_tuple((0.5, -0.9, 8), parts, name=call) == (0.5, -0.9, 8)
+    assert grading.expect_tuple([1, 2], 2, name="pair", types=(tuple, list)) == (1, 2)
+    got = grading.expect_tuple((1, np.float32(0.5), 8), parts, name=call, numbers=("b0", "a1"))
+    assert got == (1.0, 0.5, 8) and type(got[0]) is float and type(got[2]) is int
+    state = {"e": [0.0]}
+    assert grading.expect_tuple((0.2, 0.4, state), ("u", "r_star", "state"), name="rg_step()",
+                                numbers=("u", "r_star"))[2] is state
+    for value, kind, text, hint in [
+        (None, "missing", f"`{call}` returned None: write the function's body (or does one of its branches end "
+                          "without a return?)", form),
+        ((None, None, None), "missing", f"`{call}` returned (None, None, None): write the function's body (it still "
+                                        "returns the stub)", form),
+        ([0.5, -0.9, 8], "type", f"`{call}` should be a tuple, got list", form),
+        (np.array([0.5, -0.9, 8.0]), "type", f"`{call}` should be a tuple, got ndarray of shape (3,)", form),
+        ((0.5, -0.9), "shape", f"`{call}` should return 3 values (b0, a1, d), got 2", form),
+    ]:
+        assert _failure(grading.expect_tuple, value, parts, name=call) == (kind, text, hint), text
+    # the parts that must be numbers, each with its own hint
+    hints = {"a1": "a1 is minus the pole"}
+    assert _failure(grading.expect_tuple, (0.5, None, 8), parts, name=call, numbers=True, hints=hints) == (
+        "missing", f"`{call}` returned None as a1", "a1 is minus the pole")
+    assert _failure(grading.expect_tuple, (0.5, "x", 8), parts, name=call, numbers=True, hints=hints) == (
+        "type", f"the a1 that `{call}` returned should be a number, got str", "a1 is minus the pole")
+    assert _failure(grading.expect_tuple, (True, 0.1, 8), parts, name=call, numbers=["b0"])[1] == (
+        f"the b0 that `{call}` returned should be a number, got bool")
+    # the stub of a function that returns its state along: only the number parts are looked at
+    assert _failure(grading.expect_tuple, (None, None, state), ("u", "r_star", "state"), name="rg_step(1)",
+                    numbers=("u", "r_star"))[1] == ("`rg_step(1)` returned (None, None, ...): write the function's "
+                                                     "body (it still returns the stub)")
+    # a variable, not a call; unnamed parts; the call's own hint= replaces every other
+    assert _failure(grading.expect_tuple, (1, 2, 3), 2, name="pair") == (
+        "shape", "`pair` should hold 2 values, got 3", None)
+    assert _failure(grading.expect_tuple, (1, None), ("K", "T"), name="guess", numbers=True)[1] == (
+        "`guess` holds None as T")
+    assert _failure(grading.expect_tuple, (1, 2), parts, name=call, hint="H")[2] == "H"
+    with pytest.raises(ValueError, match="numbers names parts"):
+        grading.expect_tuple((1, 2), ("a", "b"), numbers=["c"])
+    with pytest.raises(ValueError, match="parts must be"):
+        grading.expect_tuple((), 0)
+
+
+def test_expect_shape():
+    arr = grading.expect_shape([0.0, 0.5, 1.0], 3, name="y_p")
+    assert isinstance(arr, np.ndarray) and arr.tolist() == [0.0, 0.5, 1.0]
+    assert grading.expect_shape(np.zeros((2, 3)), (2, 3)).shape == (2, 3)
+    what = "one value per sample"
+    for value, kind, text in [
+        (None, "missing", "`y_p` is still None: replace None with your answer"),
+        ("abc", "type", "`y_p` should be an array of numbers, got str"),
+        (0.5, "type", "`y_p` should have shape (3,) (one value per sample), got float"),
+        ([0.0, 0.5], "shape", "`y_p` should have shape (3,) (one value per sample), got shape (2,)"),
+        (np.zeros((3, 1)), "shape", "`y_p` should have shape (3,) (one value per sample), got shape (3, 1) "
+                                    "(same number of elements: reshape or flatten it?)"),
+    ]:
+        assert _failure(grading.expect_shape, value, 3, name="y_p", what=what) == (kind, text, None), text
+    assert _failure(grading.expect_shape, np.zeros((3, 2)), (2, 3), name="G")[1] == (
+        "`G` should have shape (2, 3), got shape (3, 2) (transposed?)")
+
+
+def test_expect_coefficients():
+    den = grading.expect_coefficients([1, -0.9], name="den")
+    assert den.dtype == float and den.tolist() == [1.0, -0.9]
+    assert grading.expect_coefficients((1.0, 2j), real=False).dtype == complex
+    start = "`num` should be a 1-d array of real coefficients (lowest power of z^-1 first), got "
+    for value, got in [
+        (0.5, "float"),
+        ("12", "str"),
+        ([[1.0, 2.0], [3.0, 4.0]], "shape (2, 2)"),
+        ([], "an empty array"),
+        ([1.0, 1j], "complex values"),
+        ([1.0, None], "list holding None"),
+        (["1", "2"], "list holding str"),
+        (([1.0, -0.4], [0.0]), "tuple that numpy cannot make one row of numbers"),   # polydiv's (q, r)
+    ]:
+        assert _failure(grading.expect_coefficients, value, name="num") == ("type", start + got, None), got
+    assert _failure(grading.expect_coefficients, None, name="num of tustin_pid(1, 2)")[:2] == (
+        "missing", "`num of tustin_pid(1, 2)` returned None: write the function's body (or does one of its "
+                   "branches end without a return?)")
+    assert _failure(grading.expect_coefficients, [[1.0]], name="num", order="descending powers of z", real=False)[1] == (
+        "`num` should be a 1-d array of coefficients (descending powers of z), got shape (1, 1)")
+    assert _failure(grading.expect_coefficients, [], name="num", order=None, hint="H")[1:] == (
+        "`num` should be a 1-d array of real coefficients, got an empty array", "H")
+
+
+def test_checks_built_on_the_new_helpers_give_their_points(capsys):
+    def pid_gains(result):
+        return lambda: grading.expect_tuple(result, ("Kp", "Ki"), name="gains(1)", numbers=True)
+
+    def filter_of(result):
+        def test():
+            num, den = grading.expect_tuple(result, ("num", "den"), name="dtc_filter(0.9)", types=(tuple, list))
+            grading.expect_coefficients(num, name="num")
+            grading.expect_close(np.sum(grading.expect_coefficients(den, name="den")), 0.1, rtol=1e-9, name="D(1)")
+        return test
+
+    cases = [
+        (pid_gains((1.0, 0.5)), ""),
+        (filter_of(([0.1], [1.0, -0.9])), ""),
+        (lambda: grading.expect_shape([1.0, 2.0], 2, name="y"), ""),
+        # failures about the form: 0 points, their own advice, not the check's hint
+        (pid_gains(None), "`gains(1)` returned None: write the function's body (or does one of its branches end "
+                          "without a return?) Hint: return the 2 values as a tuple: return Kp, Ki"),
+        (pid_gains((None, None)), "`gains(1)` returned (None, None): write the function's body (it still returns "
+                                  "the stub) Hint: return the 2 values as a tuple: return Kp, Ki"),
+        (pid_gains((1.0, "x")), "the Ki that `gains(1)` returned should be a number, got str"),
+        (filter_of(([0.1], 1.0)), "`den` should be a 1-d array of real coefficients (lowest power of z^-1 first), "
+                                  "got float"),
+        (lambda: grading.expect_shape([1.0], 2, name="y"), "`y` should have shape (2,), got shape (1,)"),
+        # a wrong value after a good form gets the check's hint
+        (filter_of(([0.1], [1.0, -0.8])), "`D(1)` = 0.2 but the expected value is about 0.1 (relative error 100 %) "
+                                          "Hint: H"),
+    ]
+    for test, message in cases:
+        res = run_check("ex-form", 2, test, hint="H")
+        assert (res.points, res.max_points, res.passed, res.message) == ((0, 2, False, message) if message
+                                                                        else (2, 2, True, "")), message
+        capsys.readouterr()
+
+
 def test_registry_replace_and_summary(capsys):
     run_check("ex1", 2, lambda: 1 / 0)
     run_check("ex2", 3, lambda: None)

@@ -11,7 +11,8 @@ expression evaluated in the student's kernel), gets back plain data (see
     @grading.check("ex1-zoh", points=2, library=["deadtime.c2d"],
                    hint="a1 is minus the pole e^(-Ts/tau)")
     def _(student):
-        b0, a1, d = student.call("zoh_fopdt", 18.7, 13.7, 8.0, 1.0)
+        b0, a1, d = grading.expect_tuple(student.call("zoh_fopdt", 18.7, 13.7, 8.0, 1.0), ("b0", "a1", "d"),
+                                         name="zoh_fopdt(18.7, 13.7, 8, 1)")
         grading.expect_type(d, int, name="d")
         grading.expect_close(a1, -np.exp(-1 / 13.7), rtol=1e-9, name="a1")
 
@@ -49,7 +50,11 @@ Messages and points
 All or nothing: a test that returns passes (all ``points``), one that raises
 fails (0 points) with a message:
 
-* an ``AssertionError`` gives its text, e.g. from :func:`expect_close`;
+* an ``AssertionError`` gives its text, e.g. from the ``expect_*`` helpers:
+  :func:`expect_close`, :func:`expect_array` and :func:`expect_type` judge
+  values; :func:`expect_tuple` (several results of a function),
+  :func:`expect_shape` and :func:`expect_coefficients` judge the form of an
+  answer before the check compares it;
 * the student's code raising gives ``zoh_fopdt(18.7, 13.7, 8, 1) raised
   ValueError: ...``; a name that is not defined says so;
 * a test past ``timeout`` seconds gives ``timed out after 10 s in ...``.
@@ -100,6 +105,9 @@ __all__ = [
     "expect_close",
     "expect_type",
     "expect_array",
+    "expect_shape",
+    "expect_tuple",
+    "expect_coefficients",
     "results",
     "summary",
     "reset",
@@ -1378,6 +1386,30 @@ def expect_type(value: Any, types: type | tuple[type, ...], name: str = "value",
     raise ExpectationFailed(f"`{name}` should be {wanted}, got {_describe(value)}", "type")
 
 
+def _number_array(value: Any, name: str) -> np.ndarray:
+    """``value`` as an array of numbers, or the failure that says why it is not one."""
+    if value is None:
+        raise _still_none(name)
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # e.g. ragged nested lists
+        raise ExpectationFailed(f"`{name}` should be an array of numbers, got {_describe(value)} ({exc})", "type") from None
+    if arr.dtype.kind not in "biufc":
+        raise ExpectationFailed(f"`{name}` should be an array of numbers, got {_describe(value)}", "type")
+    return arr
+
+
+def _shape_failed(name: str, arr: np.ndarray, shape: tuple[int, ...], what: str | None = None) -> ExpectationFailed:
+    """The failure for an array ``arr`` that should have ``shape``, saying if it looks transposed or reshaped."""
+    wanted = f"shape {shape}" + (f" ({what})" if what else "")
+    msg = f"`{name}` should have {wanted}, got shape {arr.shape}"
+    if arr.ndim > 1 and arr.shape == shape[::-1]:
+        msg += " (transposed?)"
+    elif arr.size == math.prod(shape) and arr.size > 1:
+        msg += " (same number of elements: reshape or flatten it?)"
+    return ExpectationFailed(msg, "shape")
+
+
 def _fmt_index(idx: tuple[int, ...]) -> str:
     return "[" + ", ".join(str(int(i)) for i in idx) + "]"
 
@@ -1445,22 +1477,10 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
         ...
     deadtime.grading.checks.ExpectationFailed: `y` differs from the expected values at 2 of 5 positions; first at index [3]: 1.5 instead of about 2
     """
-    if value is None:
-        raise _still_none(name)
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError) as exc:  # e.g. ragged nested lists
-        raise ExpectationFailed(f"`{name}` should be an array of numbers, got {_describe(value)} ({exc})", "type") from None
-    if arr.dtype.kind not in "biufc":
-        raise ExpectationFailed(f"`{name}` should be an array of numbers, got {_describe(value)}", "type")
+    arr = _number_array(value, name)
     exp = np.asarray(expected)
     if arr.shape != exp.shape:
-        msg = f"`{name}` should have shape {exp.shape}, got shape {arr.shape}"
-        if arr.ndim > 1 and arr.shape == exp.shape[::-1]:
-            msg += " (transposed?)"
-        elif arr.size == exp.size and arr.size > 1:
-            msg += " (same number of elements: reshape or flatten it?)"
-        raise ExpectationFailed(msg, "shape")
+        raise _shape_failed(name, arr, exp.shape)
     if exp.dtype.kind in "biufc" and arr.dtype.kind in "biufc":
         ok = np.isclose(arr, exp, rtol=rtol, atol=atol, equal_nan=True)
     else:
@@ -1478,3 +1498,295 @@ def expect_array(value: Any, expected: Any, rtol: float = 1e-6, atol: float = 0.
         f"{where}: {sv} instead of about {se}"
     )
 
+
+
+@_hinted
+def expect_shape(value: Any, shape: int | tuple[int, ...], name: str = "value", what: str | None = None,
+                 hint: str | None = None) -> np.ndarray:
+    """Assert that ``value`` is an array (or list...) of numbers of the given shape; return it as an array.
+
+    The form half of :func:`expect_array`, for an answer whose values the
+    check then compares in its own way (a slice of it, one element, a
+    property of the whole).  Its messages are those of :func:`expect_array`,
+    with ``what`` saying what the shape means::
+
+        `y_p` is still None: replace None with your answer
+        `y_p` should be an array of numbers, got str
+        `y_p` should have shape (121,) (one value per sample), got shape (120,)
+        `y_p` should have shape (121,) (one value per sample), got float
+
+    Parameters
+    ----------
+    value : array_like
+        The student's answer: a numpy array, a list or a tuple of numbers.
+    shape : int or tuple of int
+        The shape it must have (an int ``n`` means ``(n,)``).
+    name : str, optional
+        How ``value`` is called in the messages.  Default ``"value"``.
+    what : str, optional
+        What the shape means, for the message (``"one value per sample"``).
+    hint : str, optional
+        A hint for this failure; it replaces the check's own hint.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``numpy.asarray(value)``.
+
+    Raises
+    ------
+    AssertionError
+        With one of the messages above (an :class:`ExpectationFailed` of
+        kind ``"missing"``, ``"type"`` or ``"shape"``).
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import expect_shape
+    >>> expect_shape([0.0, 0.5, 1.0], 3, name="y_p")
+    array([0. , 0.5, 1. ])
+    >>> expect_shape([0.0, 0.5], 3, name="y_p", what="one value per sample")
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.checks.ExpectationFailed: `y_p` should have shape (3,) (one value per sample), got shape (2,)
+    >>> expect_shape(0.5, 3, name="y_p", what="one value per sample")
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.checks.ExpectationFailed: `y_p` should have shape (3,) (one value per sample), got float
+    """
+    shape = (int(shape),) if isinstance(shape, numbers.Integral) else tuple(int(n) for n in shape)
+    arr = _number_array(value, name)
+    if arr.shape == shape:
+        return arr
+    if not isinstance(value, (np.ndarray, list, tuple)):       # a single number where an array is wanted
+        wanted = f"shape {shape}" + (f" ({what})" if what else "")
+        raise ExpectationFailed(f"`{name}` should have {wanted}, got {_describe(value)}", "type")
+    raise _shape_failed(name, arr, shape, what)
+
+
+def _is_call(name: str) -> bool:
+    return name.endswith(")")
+
+
+def _function_of(name: str) -> str:
+    return name.split("(", 1)[0].strip() or name
+
+
+@_hinted
+def expect_tuple(value: Any, parts: int | tuple[str, ...] | list[str], name: str = "value", *,
+                 types: type | tuple[type, ...] = tuple, numbers: bool | tuple[str, ...] | list[str] = False,
+                 hints: dict | None = None, hint: str | None = None) -> tuple:
+    """Assert that ``value`` is a tuple of so many values (the results of a student's function); return them.
+
+    For a function that returns several results, ``return b0, a1, d``.  The
+    failures about the form of the answer come in this order, each with
+    its own message (and, for a call with named parts, the hint ``return
+    the 3 values as a tuple: return b0, a1, d``)::
+
+        `zoh_fopdt(18.7, 13.7, 8, 1)` returned None: write the function's body (or does one of its branches end without a return?)
+        `zoh_fopdt(18.7, 13.7, 8, 1)` returned (None, None, None): write the function's body (it still returns the stub)
+        `zoh_fopdt(18.7, 13.7, 8, 1)` should be a tuple, got list
+        `zoh_fopdt(18.7, 13.7, 8, 1)` should return 3 values (b0, a1, d), got 2
+        `zoh_fopdt(18.7, 13.7, 8, 1)` returned None as a1
+        the a1 that `zoh_fopdt(18.7, 13.7, 8, 1)` returned should be a number, got str
+
+    The last two only for the parts listed in ``numbers``.  A ``name`` that
+    does not end with ``)`` is a variable: ``should hold 3 values``, ``holds
+    None as a1``.
+
+    Parameters
+    ----------
+    value : object
+        The student's answer.
+    parts : int or sequence of str
+        How many values it must hold, or their names (``("b0", "a1",
+        "d")``): the messages then name them.
+    name : str, optional
+        How ``value`` is called in the messages; a name ending in ``)`` is a
+        call.  Default ``"value"``.
+    types : type or tuple of type, optional
+        The accepted container types, as for :func:`expect_type`.  Default
+        ``tuple``; ``(tuple, list)`` accepts a list too.
+    numbers : bool or sequence of str, optional
+        ``True``: every value must be a (real) number; a sequence of part
+        names: those values only.  They are returned as ``float``.  Default
+        ``False`` (the values are not looked at).
+    hints : dict, optional
+        A hint per part name, for the failures about that part.
+    hint : str, optional
+        A hint for every failure; it replaces the hints above and the check's.
+
+    Returns
+    -------
+    tuple
+        The values, with the ``numbers`` parts as ``float``.
+
+    Raises
+    ------
+    AssertionError
+        An :class:`ExpectationFailed` with one of the messages above: kind
+        ``"missing"`` for a None, ``"type"`` for a wrong container or part,
+        ``"shape"`` for a wrong count.  None of them gets the check's hint.
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import ExpectationFailed, expect_tuple
+    >>> expect_tuple((2, 0.5), ("wc", "DM"), name="p_control_margins(3, 2, 0.5)", numbers=True)
+    (2.0, 0.5)
+    >>> try:
+    ...     expect_tuple((2.0,), ("wc", "DM"), name="p_control_margins(3, 2, 0.5)")
+    ... except ExpectationFailed as exc:
+    ...     print(exc.kind, "|", exc.text, "|", exc.hint)
+    shape | `p_control_margins(3, 2, 0.5)` should return 2 values (wc, DM), got 1 | return the 2 values as a tuple: return wc, DM
+    >>> expect_tuple((None, None), 2, name="p_control_margins(3, 2, 0.5)")
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.checks.ExpectationFailed: `p_control_margins(3, 2, 0.5)` returned (None, None): write the function's body (it still returns the stub)
+    >>> expect_tuple((1.0, "x"), ("u", "e"), name="er_step(...)", numbers=["u", "e"], hints={"e": "e is a number"})
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.checks.ExpectationFailed: the e that `er_step(...)` returned should be a number, got str
+    """
+    if isinstance(parts, (int, np.integer)) and not _is_bool(parts):
+        n, names = int(parts), None
+    else:
+        names = [str(p) for p in parts]
+        n = len(names)
+    if n < 1:
+        raise ValueError(f"parts must be a count >= 1 or a non-empty sequence of names, got {parts!r}")
+    labels = names or [f"value {i + 1}" for i in range(n)]
+    if numbers is True:
+        checked = list(range(n))
+    elif numbers is False or numbers is None:
+        checked = []
+    else:
+        wanted = [str(p) for p in numbers]
+        unknown = [p for p in wanted if p not in labels]
+        if unknown:
+            raise ValueError(f"numbers names parts that are not in parts {labels}: {unknown}")
+        checked = [labels.index(p) for p in wanted]
+    hints = dict(hints or {})
+    call = _is_call(name)
+    form_hint = f"return the {n} values as a tuple: return {', '.join(names)}" if call and names else None
+    what = f" ({', '.join(names)})" if names else ""
+
+    if value is None:
+        exc = _still_none(name)
+        exc.hint = form_hint
+        raise exc
+    container = types if isinstance(types, tuple) else (types,)
+    if isinstance(value, (tuple, list)) and value:
+        looked_at = checked if checked and len(value) == n else range(len(value))
+        if all(value[i] is None for i in looked_at):           # the stub's ``return None, None``
+            shown = ", ".join("None" if v is None else "..." for v in value)
+            shown = f"({shown},)" if len(value) == 1 else f"({shown})"
+            text = (f"`{name}` returned {shown}: write the function's body (it still returns the stub)" if call else
+                    f"`{name}` is {shown}: replace the Nones with your answer")
+            raise ExpectationFailed(text, "missing", hint=form_hint)
+    try:
+        expect_type(value, container, name=name)
+    except ExpectationFailed as exc:
+        exc.hint = form_hint
+        raise
+    if len(value) != n:
+        verb = "should return" if call else "should hold"
+        raise ExpectationFailed(f"`{name}` {verb} {n} values{what}, got {len(value)}", "shape", hint=form_hint)
+    out = list(value)
+    for i in checked:
+        v, part = value[i], labels[i]
+        if v is None:
+            where = f"`{name}` returned None as {part}" if call else f"`{name}` holds None as {part}"
+            raise ExpectationFailed(where, "missing", hint=hints.get(part))
+        if not _matches_type(v, float):
+            where = f"the {part} that `{name}` returned" if call else f"{part} of `{name}`"
+            raise ExpectationFailed(f"{where} should be a number, got {_describe(v)}", "type", hint=hints.get(part))
+        out[i] = float(v)
+    return tuple(out)
+
+
+@_hinted
+def expect_coefficients(value: Any, name: str = "value", *, order: str | None = "lowest power of z^-1 first",
+                        real: bool = True, hint: str | None = None) -> np.ndarray:
+    """Assert that ``value`` is one row of polynomial coefficients (a numerator, a denominator); return it.
+
+    A numpy array, a list or a tuple of numbers, one-dimensional and not
+    empty.  Messages (``order`` in the parentheses)::
+
+        `num` is still None: replace None with your answer
+        `num` should be a 1-d array of real coefficients (lowest power of z^-1 first), got float
+        `num` should be a 1-d array of real coefficients (lowest power of z^-1 first), got shape (2, 3)
+        `num` should be a 1-d array of real coefficients (lowest power of z^-1 first), got an empty array
+        `num` should be a 1-d array of real coefficients (lowest power of z^-1 first), got complex values
+        `num` should be a 1-d array of real coefficients (lowest power of z^-1 first), got list holding str
+
+    Parameters
+    ----------
+    value : array_like
+        The student's answer.
+    name : str, optional
+        How ``value`` is called in the messages.  Default ``"value"``.
+    order : str or None, optional
+        How the coefficients are ordered, for the messages.  Default
+        ``"lowest power of z^-1 first"``; ``None`` says nothing.
+    real : bool, optional
+        Whether the coefficients must be real (default) or may be complex.
+    hint : str, optional
+        A hint for this failure; it replaces the check's own hint.
+
+    Returns
+    -------
+    numpy.ndarray
+        The coefficients, as ``float`` (``complex`` when ``real=False`` and
+        some are complex).
+
+    Raises
+    ------
+    AssertionError
+        With one of the messages above (an :class:`ExpectationFailed` of
+        kind ``"missing"`` or ``"type"``).
+
+    Examples
+    --------
+    >>> from deadtime.grading.checks import expect_coefficients
+    >>> expect_coefficients([1, -0.9], name="den")
+    array([ 1. , -0.9])
+    >>> expect_coefficients(([1.0, -1.0], [0.0]), name="A'")
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.checks.ExpectationFailed: `A'` should be a 1-d array of real coefficients (lowest power of z^-1 first), got tuple that numpy cannot make one row of numbers
+    >>> expect_coefficients([[1.0, -1.0], [0.0, 1.0]], name="A'", order=None)
+    Traceback (most recent call last):
+        ...
+    deadtime.grading.checks.ExpectationFailed: `A'` should be a 1-d array of real coefficients, got shape (2, 2)
+    """
+    if value is None:
+        raise _still_none(name)
+    wanted = f"`{name}` should be a 1-d array of {'real ' if real else ''}coefficients"
+    wanted += f" ({order})" if order else ""
+
+    def failed(got: str) -> ExpectationFailed:
+        return ExpectationFailed(f"{wanted}, got {got}", "type")
+
+    if not isinstance(value, (np.ndarray, list, tuple)):
+        raise failed(_describe(value))
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):                       # ragged: e.g. numpy's (quotient, remainder) pair
+        raise failed(f"{_describe(value)} that numpy cannot make one row of numbers") from None
+    if arr.dtype.kind not in "biufc":
+        if arr.dtype.kind in "US":
+            held = "str"
+        elif arr.dtype.kind == "O":
+            odd = [v for v in arr.flat if v is None or _is_bool(v) or not isinstance(v, numbers.Number)]
+            held = "None" if odd and odd[0] is None else _describe(odd[0]) if odd else "objects"
+        else:
+            held = f"{arr.dtype} values"
+        raise failed(f"{_describe(value)} holding {held}")
+    if arr.ndim != 1:
+        raise failed(f"shape {arr.shape}")
+    if arr.size == 0:
+        raise failed("an empty array")
+    if arr.dtype.kind == "c":
+        if real:
+            raise failed("complex values")
+        return arr.astype(complex)
+    return arr.astype(float)
