@@ -113,3 +113,45 @@ def test_student_check_cells_call_checks_by_name_and_show_no_reference(source):
                 names.add(m.group(1))
     assert names == {p.check.exercise for p in plan.checks if not p.hidden}
     assert (ROOT / "exercises" / "checks" / f"{source.stem}.py").is_file()
+
+
+def _visible_check(notebook, name, namespace):
+    """The visible check `name` of exercises/checks/<notebook>.py, defined in `namespace` (the student's globals)."""
+    from deadtime.grading.checks import collecting
+
+    source = (ROOT / "exercises" / "checks" / f"{notebook}.py").read_text()
+    with collecting() as found:
+        exec(compile(source, f"{notebook}.py", "exec"), namespace)  # noqa: S102 - the course's own checks
+    return next(spec for spec in found if spec.exercise == name)
+
+
+SMITH_EX5_CHEATS = {
+    # a predictor of the library built for the model and filter of the check
+    "built": "def predictor_S(model, Fr):\n"
+             "    return dt.FilteredSmithPredictor(model, 1.0, Fr).S\n",
+    # the same, through the T0 design of the check's first case, built before the check runs
+    "prebuilt": "_fsp = dt.fsp_tuning(dt.ipdt(1.0, 1.0), 1.0).controller(0.1)\n"
+                "def predictor_S(model, Fr):\n"
+                "    return _fsp.S\n",
+}
+
+
+@pytest.mark.parametrize("cheat", sorted(SMITH_EX5_CHEATS))
+def test_smith_ex5_keeps_the_library_predictor_out_of_reach(cheat, capsys):
+    # exercise 5 of 02_smith asks for S(z) of eq. 2.7: the library's predictor, which computes it, is blocked
+    # by public names only (its constructor and its S property)
+    from deadtime.grading.checks import run_local
+    import numpy as np
+    from numpy.polynomial import polynomial as npoly
+    import deadtime as dt
+    from deadtime import grading
+
+    namespace = {"np": np, "npoly": npoly, "dt": dt, "grading": grading}
+    exec(SMITH_EX5_CHEATS[cheat], namespace)  # noqa: S102
+    spec = _visible_check("02_smith", "ex5-S", namespace)
+    assert not [p for p in spec.library if p.rsplit(".", 1)[-1].startswith("_")], "a private name in library="
+    result = run_local(spec, namespace)
+    capsys.readouterr()
+    assert (result.points, result.passed) == (0, False)
+    assert "is out of reach in this exercise" in result.message, result.message
+    assert dt.fsp_tuning(dt.ipdt(1.0, 1.0), 1.0).controller(0.1).S[1][0] == 1.0      # restored after the check

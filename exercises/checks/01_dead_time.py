@@ -1,14 +1,6 @@
 # The visible checks of 01_dead_time.ipynb, written by `deadtime-exercises generate`: do not edit.
 # grading.run("<name>") in the notebook runs one of them against your work.
 # cell 01-dead-time-04
-def _expect_values(result, n, name, what):
-    """The n values of the tuple `result` that the student's function returned (else a clear failure)."""
-    grading.expect_type(result, tuple, name=name)
-    if len(result) != n:
-        raise grading.ExpectationFailed(f"`{name}` should return {n} values {what}, got {len(result)}", "shape")
-    return result
-
-
 @grading.check("ex1-zoh", points=2,
                library=["deadtime.c2d", "deadtime.zoh_state_space", "control.sample_system",
                         "scipy.signal.cont2discrete"],
@@ -16,7 +8,7 @@ def _expect_values(result, n, name, what):
 def _check_zoh_shower(student):
     name = "zoh_fopdt(18.7, 13.7, 8.0, 1.0)"
     result = student.call("zoh_fopdt", 18.7, 13.7, 8.0, 1.0)          # the shower model, eq. (3.34)
-    b0, a1, d = _expect_values(result, 3, name, "(b0, a1, d)")
+    b0, a1, d = grading.expect_tuple(result, ("b0", "a1", "d"), name=name)
     grading.expect_type(d, int, name="d", hint="d counts samples: make it an int, e.g. int(round(L / Ts))")
     if d != 8:
         raise grading.ExpectationFailed(f"d = {d}, but a dead time of 8 s sampled every 1 s is 8 samples",
@@ -30,7 +22,7 @@ def _check_zoh_shower(student):
                hint="|Kc/(j w tau + 1)| = 1 gives wc; the phase of P at wc is -atan(tau wc) - wc L.")
 def _check_margins_example(student):
     result = student.call("p_control_margins", 3.0, 2.0, 0.5)
-    wc, DM = _expect_values(result, 2, "p_control_margins(3.0, 2.0, 0.5)", "(wc, DM)")
+    wc, DM = grading.expect_tuple(result, ("wc", "DM"), name="p_control_margins(3.0, 2.0, 0.5)")
     ref = dt.margins(3.0, dt.fopdt(1.0, 2.0, 0.5))
     grading.expect_close(wc, ref.wc, rtol=1e-6, name="wc")
     grading.expect_close(DM, ref.DM, rtol=1e-6, name="DM",

@@ -1,15 +1,6 @@
 # The visible checks of 02_smith.ipynb, written by `deadtime-exercises generate`: do not edit.
 # grading.run("<name>") in the notebook runs one of them against your work.
 # cell 02-smith-04
-def _expect_samples(value, n, name):
-    """`value` as an array of n samples (else a clear failure: None, not an array, wrong length)."""
-    grading.expect_type(value, (np.ndarray, list, tuple), name=name)
-    if np.shape(value) != (n,):
-        raise grading.ExpectationFailed(f"`{name}` should hold one value per sample, shape ({n},), "
-                                        f"got shape {np.shape(value)}", "shape")
-    return np.asarray(value)
-
-
 @grading.check("ex1-prediction", points=2,
                library=["deadtime.FilteredSmithPredictor.predict", "deadtime.FilteredSmithPredictor.advance"],
                hint="nominally y = P_n u, so y_p = G_n u: G_n(z) is P_n(z) without the z^-d, "
@@ -20,7 +11,7 @@ def _check_prediction_nominal(student):
     res = dt.simulate(P, fsp, 12.0, r=dt.step(1.0, 0.5))
     name = "fsp_prediction(y, u, fsp.model, fsp.Fr)"
     yp = student.call("fsp_prediction", res.y.copy(), res.u_applied.copy(), fsp.model, fsp.Fr)
-    yp = _expect_samples(yp, len(res.y), name)
+    yp = grading.expect_shape(yp, len(res.y), name=name, what="one value per sample")
     d = fsp.model.d
     # nominal, no disturbance: the prediction is the output d samples ahead (eq. 2.5)
     grading.expect_array(yp[:-d], res.y[d:], atol=1e-8, name="y_p(k) against y(k + d)")
@@ -52,19 +43,10 @@ def _check_beta_example(student):
 
 
 # cell 02-smith-18
-def _expect_pair(result, name, what):
-    # the two values of the tuple (or list) the student's function returned, as numbers
-    grading.expect_type(result, (tuple, list), name=name)
-    if len(result) != 2:
-        raise grading.ExpectationFailed(f"`{name}` should return 2 values {what}, got {len(result)}", "shape")
-    for value, part in zip(result, what.strip("()").split(", ")):
-        grading.expect_type(value, float, name=f"{part} of {name}")
-    return result
-
-
 def _fsp_filter(student, kind, T, L, T0):
     name = f'fsp_filter("{kind}", {T if T is None else format(T, ".4g")}, {L:.4g}, {T0:.4g})'
-    return _expect_pair(student.call("fsp_filter", kind, T, L, T0), name, "(beta, Tf)")
+    return grading.expect_tuple(student.call("fsp_filter", kind, T, L, T0), ("beta", "Tf"), name=name,
+                                types=(tuple, list), numbers=True)
 
 
 @grading.check("ex4-filter", points=2, library=["deadtime.fsp_tuning"],
@@ -115,18 +97,11 @@ class _FSPWithS:
         self.S.step(u_applied)
 
 
-def _coefficients(value, name):
-    arr = np.asarray(value) if isinstance(value, (np.ndarray, list, tuple)) else None
-    if arr is None or arr.ndim != 1 or arr.size == 0 or arr.dtype.kind not in "biuf":
-        raise grading.ExpectationFailed(f"`{name}` should be a 1-d array of real coefficients (lowest power of z^-1 "
-                                        f"first), got {type(value).__name__}", "type")
-    return arr.astype(float)
-
-
 def _check_S(student, P, fsp, name):
     # the student's S for the FSP `fsp` of plant P: same S as the library, stable, and a loop that rejects a load step
-    pair = _expect_pair_of_arrays(student.call("predictor_S", fsp.model, fsp.Fr), name)
-    num, den = _coefficients(pair[0], f"num of {name}"), _coefficients(pair[1], f"den of {name}")
+    num, den = grading.expect_tuple(student.call("predictor_S", fsp.model, fsp.Fr), ("num", "den"), name=name,
+                                    types=(tuple, list))
+    num, den = (grading.expect_coefficients(c, name=f"{part} of {name}") for c, part in ((num, "num"), (den, "den")))
     den_z = np.trim_zeros(den, "b")
     if den_z.size == 0 or den_z[0] == 0:
         raise grading.ExpectationFailed(f"den of `{name}` must start with a non-zero coefficient (the constant term)")
@@ -156,14 +131,9 @@ def _check_S(student, P, fsp, name):
     assert abs(res.r[-1] - res.y[-1]) < 1e-3, f"with {name} a load step leaves an offset of {res.r[-1] - res.y[-1]:.3g}"
 
 
-def _expect_pair_of_arrays(result, name):
-    grading.expect_type(result, (tuple, list), name=name)
-    if len(result) != 2:
-        raise grading.ExpectationFailed(f"`{name}` should return 2 values (num, den), got {len(result)}", "shape")
-    return result
-
-
-_S_LIBRARY = ["deadtime.FilteredSmithPredictor", "deadtime.smith._split_poles"]
+# S(z) of a new model and filter comes only from building a predictor (its __init__); the S property
+# also gives it away for a predictor built before the check.
+_S_LIBRARY = ["deadtime.FilteredSmithPredictor", "deadtime.FilteredSmithPredictor.S"]
 
 
 @grading.check("ex5-S", points=2, library=_S_LIBRARY)

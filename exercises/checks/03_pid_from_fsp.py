@@ -1,14 +1,6 @@
 # The visible checks of 03_pid_from_fsp.ipynb, written by `deadtime-exercises generate`: do not edit.
 # grading.run("<name>") in the notebook runs one of them against your work.
 # cell 03-pid-from-fsp-04
-def _expect_values(result, n, name, what):
-    """The n values of the tuple `result` that the student's function returned (else a clear failure)."""
-    grading.expect_type(result, tuple, name=name)
-    if len(result) != n:
-        raise grading.ExpectationFailed(f"`{name}` should return {n} values {what}, got {len(result)}", "shape")
-    return result
-
-
 _PID_HINTS = {
     "Ti": "Ti is the Padé-based beta of the FSP filter (eq. 2.18), not the exact beta.",
     "Td": "Td = L/2.",
@@ -20,7 +12,7 @@ _PID_HINTS = {
 @grading.check("ex1-pid", points=2, library=["deadtime.pid_from_fsp", "deadtime.fsp_tuning"])
 def _check_pid_case_study(student):
     result = student.call("pid_stable", 1.0, 0.62, 2.7, 2.0)
-    kc, Ti, Td, alpha = _expect_values(result, 4, "pid_stable(1, 0.62, 2.7, 2)", "(kc, Ti, Td, alpha)")
+    kc, Ti, Td, alpha = grading.expect_tuple(result, ("kc", "Ti", "Td", "alpha"), name="pid_stable(1, 0.62, 2.7, 2)")
     grading.expect_close(Ti, 1.758, atol=1e-3, name="Ti", hint=_PID_HINTS["Ti"])
     grading.expect_close(Td, 1.35, atol=1e-9, name="Td", hint=_PID_HINTS["Td"])
     grading.expect_close(kc, 0.3557, atol=1e-3, name="kc", hint=_PID_HINTS["kc"])
@@ -28,22 +20,12 @@ def _check_pid_case_study(student):
 
 
 # cell 03-pid-from-fsp-08
-def _expect_coefficients(value, name):
-    """`value` as a 1-d array of polynomial coefficients (else a clear failure)."""
-    grading.expect_type(value, (np.ndarray, list, tuple), name=name)
-    arr = np.asarray(value)
-    if arr.ndim != 1 or arr.dtype.kind not in "biufc":
-        raise grading.ExpectationFailed(f"`{name}` should be a 1-d array of coefficients, got {arr.dtype} "
-                                        f"values of shape {arr.shape}", "type")
-    return arr
-
-
 @grading.check("ex2-tustin", points=2,
                library=["control.sample_system", "scipy.signal.cont2discrete", "scipy.signal.bilinear",
                         "deadtime.SeriesPID.controller"])
 def _check_tustin_example(student):
     name = "tustin_pid(0.99, 2.44, 0.5, 0.21, 0.1)"
-    num, den = _expect_values(student.call("tustin_pid", 0.99, 2.44, 0.5, 0.21, 0.1), 2, name, "(num, den)")
+    num, den = grading.expect_tuple(student.call("tustin_pid", 0.99, 2.44, 0.5, 0.21, 0.1), ("num", "den"), name=name)
     ref = control.sample_system(dt.SeriesPID(0.99, 2.44, 0.5, 0.21).tf()[0], 0.1, method="tustin")
     rnum, rden = ref.num[0][0] / ref.den[0][0][0], ref.den[0][0] / ref.den[0][0][0]
     grading.expect_array(den, rden, rtol=1e-9, name="den",

@@ -112,25 +112,11 @@ def _check_dtc_free_ipdt(student):
 import numpy.polynomial.polynomial as npoly
 
 
-def _expect_two(result, name, what):
-    grading.expect_type(result, (tuple, list), name=name)
-    if len(result) != 2:
-        raise grading.ExpectationFailed(f"`{name}` should return 2 values {what}, got {len(result)}", "shape")
-    return result
-
-
-def _coefficients(value, name):
-    arr = np.asarray(value) if isinstance(value, (np.ndarray, list, tuple)) else None
-    if arr is None or arr.ndim != 1 or arr.size == 0 or arr.dtype.kind not in "biuf":
-        raise grading.ExpectationFailed(f"`{name}` should be a 1-d array of real coefficients (lowest power of z^-1 "
-                                        f"first), got {type(value).__name__}", "type")
-    return arr.astype(float)
-
-
 def _check_filter(student, zero, pole):
     name = f"dtc_filter({zero:.4g}, {pole:.4g})"
-    num, den = _expect_two(student.call("dtc_filter", zero, pole), name, "(num, den)")
-    num, den = _coefficients(num, f"num of {name}"), _coefficients(den, f"den of {name}")
+    num, den = grading.expect_tuple(student.call("dtc_filter", zero, pole), ("num", "den"), name=name,
+                                    types=(tuple, list))
+    num, den = (grading.expect_coefficients(c, name=f"{part} of {name}") for c, part in ((num, "num"), (den, "den")))
     grading.expect_close(np.sum(num) / np.sum(den), 1.0, rtol=1e-12, name=f"the static gain F_r(1) of {name}",
                          hint="at z = 1 the filter is c (1 - zero)/(1 - pole)^2: choose c so that this is 1")
     z = np.exp(1j * np.linspace(0.05, 3.1, 12))
@@ -149,7 +135,8 @@ def _reference_margins(plant, Ts, N, lam, Fr):
 
 def _check_margins(student, plant, Ts, N, lam, Fr):
     name = f"delay_margins({plant}, {Ts:g}, {N}, {lam:g}, Fr)"
-    got = _expect_two(student.call("delay_margins", plant, Ts, N, lam, Fr), name, "(DM_gpc, DM_dtc)")
+    got = grading.expect_tuple(student.call("delay_margins", plant, Ts, N, lam, Fr), ("DM_gpc", "DM_dtc"), name=name,
+                               types=(tuple, list))
     ref = _reference_margins(plant, Ts, N, lam, Fr)
     for value, expected, which in zip(got, ref, ("DM_gpc", "DM_dtc")):
         grading.expect_close(value, expected, rtol=1e-6, name=f"{which} of {name}",

@@ -4,25 +4,9 @@
 _ER_LIBRARY = ["deadtime.LinearController", "deadtime.antiwindup.AntiWindupLaw", "deadtime.antiwindup.ControlPath",
                "deadtime.antiwindup.BackCalculationPID", "deadtime.antiwindup.ReferenceFilter"]
 
-def _er_pair(res, call):
-    """The student's (u, e_stored) as two floats, or a failure about the form of what er_step returned."""
-    if res is None:
-        raise grading.ExpectationFailed(f"`{call}` returned None instead of the pair (u, e_stored)", "missing",
-                                        hint="every path of er_step must end with return u, e (the clipped one too)")
-    grading.expect_type(res, tuple, name=call, hint="return the pair as a tuple: return u, e")
-    if len(res) != 2:
-        raise grading.ExpectationFailed(f"`{call}` returned {len(res)} values; it should return the pair "
-                                        "(u, e_stored)", "shape")
-    if res[0] is None and res[1] is None:
-        raise grading.ExpectationFailed(f"`{call}` returned (None, None): write the function's body (it still "
-                                        "returns the stub)", "missing")
-    for v, part, hint in ((res[0], "u", "u is the control to apply, clipped to [u_min, u_max]"),
-                          (res[1], "e_stored", "e_stored is the error to store: the original e when nothing "
-                                               "saturates, the recalculated one of eq. (2.64) otherwise")):
-        if v is None:
-            raise grading.ExpectationFailed(f"`{call}` returned None as {part}", "missing", hint=hint)
-        grading.expect_type(v, float, name=f"the {part} returned by {call}", hint=hint)
-    return float(res[0]), float(res[1])
+_ER_HINTS = {"u": "u is the control to apply, clipped to [u_min, u_max]",
+             "e_stored": "e_stored is the error to store: the original e when nothing saturates, the recalculated "
+                         "one of eq. (2.64) otherwise"}
 
 def _run_er(er_step, b, a, r, y, lo, hi):
     q, s = len(b) - 1, len(a) - 1
@@ -31,7 +15,8 @@ def _run_er(er_step, b, a, r, y, lo, hi):
         e_k = rk - yk
         call = (f"er_step({np.round(b, 4).tolist()}, {np.round(a, 4).tolist()}, {np.round(e_past, 4).tolist()}, "
                 f"{np.round(u_past, 4).tolist()}, {e_k:.4g}, {lo:g}, {hi:g})")
-        u, e = _er_pair(er_step(b, a, list(e_past), list(u_past), e_k, lo, hi), call)
+        u, e = grading.expect_tuple(er_step(b, a, list(e_past), list(u_past), e_k, lo, hi), ("u", "e_stored"),
+                                    name=call, numbers=True, hints=_ER_HINTS)
         e_past = ([e] + e_past)[:q]
         u_past = ([u] + u_past)[:s]
         out.append(u)
@@ -60,13 +45,7 @@ def _check_er_pi(student):
 def _check_parallel(student, kc, Ti, Td, alpha):
     call = f"parallel_gains({kc}, {Ti}, {Td}, {alpha})"
     got = student.call("parallel_gains", kc, Ti, Td, alpha)
-    grading.expect_type(got, tuple, name=call, hint="return the four numbers as a tuple: return Kp, Ki, Kd, Tf")
-    if len(got) != 4:
-        raise grading.ExpectationFailed(f"`{call}` returned {len(got)} values; it should return (Kp, Ki, Kd, Tf)",
-                                        "shape")
-    for part, v in zip(("Kp", "Ki", "Kd", "Tf"), got):
-        grading.expect_type(v, float, name=f"the returned {part}")
-    Kp, Ki, Kd, Tf = (float(v) for v in got)
+    Kp, Ki, Kd, Tf = grading.expect_tuple(got, ("Kp", "Ki", "Kd", "Tf"), name=call, numbers=True)
     s = 1j * np.logspace(-2, 2, 30)
     series = dt.SeriesPID(kc, Ti, Td, alpha)(s)
     grading.expect_array(Kp + Ki / s + Kd * s / (Tf * s + 1), series, rtol=1e-9,
@@ -86,14 +65,9 @@ def _check_velocity(student, a):
                         hint="return the coefficients of A' (ascending powers of z^-1) as an array or a list")
     only_quotient = ("return only the coefficients of A' (numpy's polydiv returns the pair (quotient, remainder): "
                      "keep the quotient)")
-    try:
-        got = np.atleast_1d(np.asarray(got, dtype=float))
-    except (TypeError, ValueError):
-        raise grading.ExpectationFailed(f"`{call}` should return an array of numbers, got {got!r}"[:300], "type",
-                                        hint=only_quotient) from None
-    if got.ndim != 1:
-        raise grading.ExpectationFailed(f"`{call}` should return one row of coefficients, got shape {got.shape}",
-                                        "shape", hint=only_quotient)
+    if not isinstance(got, (list, tuple)) and np.ndim(got) == 0:        # a single number: A' = [number]
+        got = [got]
+    got = grading.expect_coefficients(got, name=call, hint=only_quotient)
     back = np.polynomial.polynomial.polymul(got, [1.0, -1.0])
     grading.expect_array(back[:len(a)], np.asarray(a, dtype=float), atol=1e-10,
                          name=f"(1 - z^-1) times your A' for A_c = {np.round(a, 4).tolist()}")
@@ -140,53 +114,58 @@ _BC_LIBRARY = ["deadtime.antiwindup.BackCalculationPID", "deadtime.antiwindup.Co
                "deadtime.LinearController"]
 
 
-def _bc_triple(res, call):
-    """The student's (u, ui, ud) as three floats, or a failure about the form of what bc_step returned."""
-    if res is None or (isinstance(res, tuple) and res and all(v is None for v in res)):
-        raise grading.ExpectationFailed(f"`{call}` returned None: write the function's body", "missing",
-                                        hint="every path of bc_step must end with return u, ui, ud")
-    grading.expect_type(res, tuple, name=call, hint="return the three numbers as a tuple: return u, ui, ud")
-    if len(res) != 3:
-        raise grading.ExpectationFailed(f"`{call}` returned {len(res)} values; it should return (u, ui, ud)",
-                                        "shape")
-    for v, part in zip(res, ("u", "ui", "ud")):
-        if v is None:
-            raise grading.ExpectationFailed(f"`{call}` returned None as {part}", "missing")
-        grading.expect_type(v, float, name=f"the {part} returned by {call}")
-    return tuple(float(v) for v in res)
+def _compare_in_closed_loop(plant, r, n, student_step, library_step, reference):
+    """The student's control law and the library's, each in its own closed loop on the plant
+    y(k) = p y(k-1) + K (1 - p) u(k-1-d), for n samples; fails at the first sample where they differ.
 
-
-def _bc_loop(student, gains, Tt, lo, hi, r, plant, n):
-    """bc_step and the library's BackCalculationPID, each in its own closed loop on the plant
-    y(k) = p y(k-1) + K (1 - p) u(k-1-d); stops at the first sample where they differ."""
-    Kp, Ki, Kd, Tf = (float(gains[k]) for k in ("Kp", "Ki", "Kd", "Tf"))
+    student_step(r_k, y_k) -> (call, u, {part: value}) runs the student's step on its loop's output;
+    library_step(r_k, y_k) -> (u, {part: value}, where) runs the library's on its own, `where` saying what
+    the library did at that sample (for the message); `reference` names the library's law.
+    """
     K, p, d = plant
-    law = dt.antiwindup.BackCalculationPID(Kp, Ki, Kd, Tf, Ts=Ts, Tt=Tt, method="backward")
     ys = yl = 0.0
     us_hist, ul_hist = [0.0] * (d + 1), [0.0] * (d + 1)        # u(k-1), ..., u(k-1-d)
-    e_prev, ui, ud = 0.0, 0.0, 0.0
     for k in range(n):
         if k:
             ys = p * ys + K * (1 - p) * us_hist[d]
             yl = p * yl + K * (1 - p) * ul_hist[d]
         rk = r(k)
-        e = rk - ys
-        call = (f"bc_step({e:.4g}, {e_prev:.4g}, {ui:.4g}, {ud:.4g}, {Kp:.4g}, {Ki:.4g}, {Kd:.4g}, {Tf:.4g}, "
-                f"{Ts:g}, {Tt:.4g}, {lo:.4g}, {hi:.4g})")
-        u_s, ui_s, ud_s = _bc_triple(student.call("bc_step", e, e_prev, ui, ud, Kp, Ki, Kd, Tf, Ts, Tt, lo, hi), call)
-        u_l = law.compute(rk - yl)
-        u_lr = min(max(u_l, lo), hi)
-        law.correct(u_lr)
-        for got, ref, part in ((u_s, u_lr, "u"), (ui_s, law.u_i, "ui"), (ud_s, law.u_d, "ud")):
-            if not np.isclose(got, ref, rtol=1e-9, atol=1e-9):
-                where = ("the control is saturated here (Algorithm 1, lines 6-9, and eq. 2.57)" if u_lr != u_l else
-                         "the control is inside its limits here (eqs. 2.53-2.56)")
+        call, u_s, mine = student_step(rk, ys)
+        u_l, ref, where = library_step(rk, yl)
+        for part, got in mine.items():
+            if not np.isclose(got, ref[part], rtol=1e-9, atol=1e-9):
                 raise grading.ExpectationFailed(
-                    f"at sample {k} of the closed loop {call} gives {part} = {got:.6g}, but the back-calculation "
-                    f"PID gives {ref:.6g}; {where}.")
-        e_prev, ui, ud = e, ui_s, ud_s
+                    f"at sample {k} of the closed loop {call} gives {part} = {got:.6g}, but {reference} gives "
+                    f"{ref[part]:.6g}; {where}.")
         us_hist = [u_s] + us_hist[:-1]
-        ul_hist = [u_lr] + ul_hist[:-1]
+        ul_hist = [u_l] + ul_hist[:-1]
+
+
+def _bc_loop(student, gains, Tt, lo, hi, r, plant, n):
+    """bc_step and the library's BackCalculationPID, each in its own closed loop (_compare_in_closed_loop)."""
+    Kp, Ki, Kd, Tf = (float(gains[k]) for k in ("Kp", "Ki", "Kd", "Tf"))
+    law = dt.antiwindup.BackCalculationPID(Kp, Ki, Kd, Tf, Ts=Ts, Tt=Tt, method="backward")
+    past = {"e": 0.0, "ui": 0.0, "ud": 0.0}                     # what bc_step gets back at the next sample
+
+    def mine(rk, y):
+        e = rk - y
+        call = (f"bc_step({e:.4g}, {past['e']:.4g}, {past['ui']:.4g}, {past['ud']:.4g}, {Kp:.4g}, {Ki:.4g}, "
+                f"{Kd:.4g}, {Tf:.4g}, {Ts:g}, {Tt:.4g}, {lo:.4g}, {hi:.4g})")
+        u, ui, ud = grading.expect_tuple(
+            student.call("bc_step", e, past["e"], past["ui"], past["ud"], Kp, Ki, Kd, Tf, Ts, Tt, lo, hi),
+            ("u", "ui", "ud"), name=call, numbers=True)
+        past.update(e=e, ui=ui, ud=ud)
+        return call, u, {"u": u, "ui": ui, "ud": ud}
+
+    def library(rk, y):
+        u = law.compute(rk - y)
+        u_r = min(max(u, lo), hi)
+        law.correct(u_r)
+        where = ("the control is saturated here (Algorithm 1, lines 6-9, and eq. 2.57)" if u_r != u else
+                 "the control is inside its limits here (eqs. 2.53-2.56)")
+        return u_r, {"u": u_r, "ui": law.u_i, "ud": law.u_d}, where
+
+    _compare_in_closed_loop(plant, r, n, mine, library, "the back-calculation PID")
 
 
 @grading.check("ex5-bc", points=2, library=_BC_LIBRARY,
@@ -202,49 +181,27 @@ _RG_LIBRARY = ["deadtime.LinearController", "deadtime.antiwindup.AntiWindupLaw",
                "deadtime.antiwindup.ReferenceFilter"]
 
 
-def _rg_triple(res, call):
-    """The student's (u, r_star, state), u and r_star as floats, or a failure about their form."""
-    if res is None or (isinstance(res, tuple) and len(res) == 3 and res[0] is None and res[1] is None):
-        raise grading.ExpectationFailed(f"`{call}` returned None: write the function's body", "missing",
-                                        hint="every path of rg_step must end with return u, r_star, state")
-    grading.expect_type(res, tuple, name=call, hint="return the three results as a tuple: return u, r_star, state")
-    if len(res) != 3:
-        raise grading.ExpectationFailed(f"`{call}` returned {len(res)} values; it should return (u, r_star, state)",
-                                        "shape")
-    for v, part in zip(res[:2], ("u", "r_star")):
-        if v is None:
-            raise grading.ExpectationFailed(f"`{call}` returned None as {part}", "missing")
-        grading.expect_type(v, float, name=f"the {part} returned by {call}")
-    return float(res[0]), float(res[1]), res[2]
-
-
 def _rg_loop(student, b, a, F, lo, hi, r, plant, n):
-    """rg_step and the library's reference governor, each in its own closed loop on the plant
-    y(k) = p y(k-1) + K (1 - p) u(k-1-d); stops at the first sample where they differ."""
-    K, p, d = plant
+    """rg_step and the library's reference governor, each in its own closed loop (_compare_in_closed_loop)."""
     lib = dt.LinearController((b, a), Ts=Ts, F=F, antiwindup="RG", limits=dt.Limits(u=(lo, hi)))
-    ys = yl = 0.0
-    us_hist, ul_hist = [0.0] * (d + 1), [0.0] * (d + 1)
-    state = None
-    for k in range(n):
-        if k:
-            ys = p * ys + K * (1 - p) * us_hist[d]
-            yl = p * yl + K * (1 - p) * ul_hist[d]
-        rk = r(k)
-        call = f"rg_step(b, a, F, state, {rk:.4g}, {ys:.4g}, {lo:.4g}, {hi:.4g}) at sample {k}"
-        u_s, r_s, state = _rg_triple(student.call("rg_step", b, a, F, state, rk, ys, lo, hi), call)
-        u_l = lib.compute(rk, yl)
-        lib.update(u_l)
-        for got, ref, part in ((u_s, u_l, "u"), (r_s, lib.path.r_governed, "r_star")):
-            if not np.isclose(got, ref, rtol=1e-9, atol=1e-9):
-                where = ("the control is on a limit here, so the governor changes the reference (eq. 2.73)"
-                         if lib.path.active_limit else
-                         "the control is inside its limits here: r_star = r, and u is eq. (2.70) with the stored "
-                         "values")
-                raise grading.ExpectationFailed(
-                    f"{call} gives {part} = {got:.6g}, but the reference governor gives {ref:.6g}; {where}.")
-        us_hist = [u_s] + us_hist[:-1]
-        ul_hist = [u_l] + ul_hist[:-1]
+    past = {"state": None}                                      # the state rg_step returned at the last sample
+
+    def mine(rk, y):
+        call = f"rg_step(b, a, F, state, {rk:.4g}, {y:.4g}, {lo:.4g}, {hi:.4g})"
+        u, r_star, past["state"] = grading.expect_tuple(
+            student.call("rg_step", b, a, F, past["state"], rk, y, lo, hi), ("u", "r_star", "state"), name=call,
+            numbers=("u", "r_star"))
+        return call, u, {"u": u, "r_star": r_star}
+
+    def library(rk, y):
+        u = lib.compute(rk, y)
+        lib.update(u)
+        where = ("the control is on a limit here, so the governor changes the reference (eq. 2.73)"
+                 if lib.path.active_limit else
+                 "the control is inside its limits here: r_star = r, and u is eq. (2.70) with the stored values")
+        return u, {"u": u, "r_star": lib.path.r_governed}, where
+
+    _compare_in_closed_loop(plant, r, n, mine, library, "the reference governor")
 
 
 @grading.check("ex6-rg", points=2, library=_RG_LIBRARY,
