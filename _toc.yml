@@ -44,3 +44,4 @@ parts:
       - file: book/errata
       - file: book/instructors
       - file: docs/architecture
+      - file: docs/codegen
