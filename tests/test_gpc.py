@@ -342,3 +342,20 @@ def test_gpc_predictions_are_right_or_it_says_they_are_not(order, Ts, N, lam, se
     f = g.free_response(y1, u1)
     future = res.y[k0 + d + 1:k0 + d + N + 1]
     np.testing.assert_allclose(f, future, rtol=0, atol=1e-6 * max(1.0, np.max(np.abs(res.y))))
+
+
+def test_qp_data_rebuilds_its_cached_rows_for_each_set_of_limits():
+    """qp_data keeps the sample-independent rows per set of limits: alternating sets must not mix them."""
+    g = dt.GPC("exp(-s)/s", N=9, Nu=2, lam=5.0, Ts=0.1, limits=dt.Limits(du=(-0.1, 0.1)))
+    other = dt.Limits(u=(-0.1, 0.6), y=(0.0, 1.1))
+    f = np.linspace(0.0, 0.5, 9)
+    for _ in range(2):
+        H, q, A, lo, hi, ns = g.qp_data(f, 1.0, 0.2)
+        assert A.shape == (2, 2) and np.allclose(lo, -0.1) and np.allclose(hi, 0.1)
+        H2, q2, A2, lo2, hi2, _ = g.qp_data(f, 1.0, 0.2, limits=other)
+        # two magnitude rows (u(k), u(k+1) = u(k-1) + cumsum) and nine output rows G du + f
+        assert A2.shape == (11, 2) and np.allclose(A2[:2], [[1, 0], [1, 1]]) and np.allclose(A2[2:], g.G)
+        assert np.allclose(lo2[:2], -0.3) and np.allclose(hi2[:2], 0.4)
+        assert np.allclose(lo2[2:], -f) and np.allclose(hi2[2:], 1.1 - f)
+        assert np.allclose(q, q2) and np.allclose(q, 2 * (f - 1.0) @ g.G)
+        A[0, 0] = 99.0          # the caller's copy: the cache is not touched

@@ -574,51 +574,81 @@ class GPC(DiscreteController):
         >>> print(np.round(H, 4), np.round(q, 4), A, lo, hi, ns)
         [[15.7]] [-9.] [[1.]] [-0.1] [0.1] 0
         """
-        N, Nu = self.N, self.Nu
-        G = self.G
+        N = self.N
         rvec = np.full(N, float(r)) if np.ndim(r) == 0 else np.asarray(r, dtype=float)
-        H = self.H.copy()
-        q = 2.0 * (f - rvec) @ np.diag(self.delta) @ G
         lim = self.limits if limits is None else limits
-        rows, lo, hi = [], [], []
+        H, qG, A, keep, pieces, ns = self._qp_structure(lim)
+        q = (np.asarray(f, dtype=float) - rvec) @ qG
+        if ns:
+            q = np.concatenate([q, [0.0]])
+        if not pieces:
+            return H.copy(), q, A.copy(), np.zeros(0), np.zeros(0), ns
+        lo, hi = [], []
+        for kind, a, b in pieces:        # each block of rows: its bounds at this sample
+            if kind == "const":
+                lo.append(a)
+                hi.append(b)
+            elif kind == "u":
+                lo.append(a - u_prev)
+                hi.append(b - u_prev)
+            else:                         # "y": bounds minus the free response (a or b may be +-inf)
+                lo.append(a - f)
+                hi.append(b - f)
+        lower, upper = np.concatenate(lo)[keep], np.concatenate(hi)[keep]
+        return H.copy(), q, A.copy(), lower, upper, ns
+
+    def _qp_structure(self, lim):
+        """What :meth:`qp_data` needs that does not change from sample to sample, cached per set of limits.
+
+        ``(H, qG, A, keep, pieces, n_slack)``: the Hessian (with the slack's
+        entry), ``2 diag(delta) G`` (so that ``q = (f - r) @ qG``), the
+        constraint rows that have a finite bound, the mask that picks them, and
+        per block of rows how its bounds follow from ``u(k-1)`` and ``f``.
+        """
+        key = (id(self.G), id(self.H), id(self.delta), self.soft_y, lim.du, lim.u, lim.y)
+        cache = self.__dict__.setdefault("_qp_cache", {})
+        hit = cache.get(key)
+        if hit is not None:
+            return hit
+        N, Nu, G = self.N, self.Nu, self.G
+        H = np.array(self.H, dtype=float)
+        qG = 2.0 * self.delta[:, None] * G
         ns = 1 if (self.soft_y is not None and lim.y is not None) else 0
         pad = np.zeros((Nu, ns))
+        rows, pieces = [], []
+        inf = np.full(N, np.inf)
         if lim.du is not None:
             rows.append(np.hstack([np.eye(Nu), pad]))
-            lo.append(np.full(Nu, lim.du[0]))
-            hi.append(np.full(Nu, lim.du[1]))
+            pieces.append(("const", np.full(Nu, float(lim.du[0])), np.full(Nu, float(lim.du[1]))))
         if lim.u is not None:
-            T = np.tril(np.ones((Nu, Nu)))
-            rows.append(np.hstack([T, pad]))
-            lo.append(np.full(Nu, lim.u[0] - u_prev))
-            hi.append(np.full(Nu, lim.u[1] - u_prev))
+            rows.append(np.hstack([np.tril(np.ones((Nu, Nu))), pad]))
+            pieces.append(("u", np.full(Nu, float(lim.u[0])), np.full(Nu, float(lim.u[1]))))
         if lim.y is not None:
-            ylo, yhi = lim.y
+            ylo, yhi = float(lim.y[0]), float(lim.y[1])
             if ns:
-                # ylo - eps <= G du + f <= yhi + eps, as two one-sided rows
+                # ylo - eps <= G du + f <= yhi + eps, as two one-sided rows, and eps >= 0
                 rows.append(np.hstack([G, -np.ones((N, 1))]))
-                lo.append(np.full(N, -np.inf))
-                hi.append(yhi - f)
+                pieces.append(("y", -inf, np.full(N, yhi)))
                 rows.append(np.hstack([G, np.ones((N, 1))]))
-                lo.append(ylo - f)
-                hi.append(np.full(N, np.inf))
+                pieces.append(("y", np.full(N, ylo), inf))
                 rows.append(np.hstack([np.zeros((1, Nu)), np.ones((1, 1))]))
-                lo.append(np.zeros(1))
-                hi.append(np.full(1, np.inf))
+                pieces.append(("const", np.zeros(1), np.full(1, np.inf)))
                 H = np.block([[H, np.zeros((Nu, 1))], [np.zeros((1, Nu)), np.full((1, 1), 2.0 * self.soft_y)]])
-                q = np.concatenate([q, [0.0]])
             else:
                 rows.append(G)
-                lo.append(ylo - f)
-                hi.append(yhi - f)
+                pieces.append(("y", np.full(N, ylo), np.full(N, yhi)))
         if rows:
             A = np.vstack(rows)
-            lower, upper = np.concatenate(lo), np.concatenate(hi)
-            keep = np.isfinite(lower) | np.isfinite(upper)
-            A, lower, upper = A[keep], lower[keep], upper[keep]
+            lo = np.concatenate([a for _, a, _ in pieces])
+            hi = np.concatenate([b for _, _, b in pieces])
+            keep = np.isfinite(lo) | np.isfinite(hi)      # f and u(k-1) are finite: which rows bind never changes
+            A = A[keep]
         else:
-            A, lower, upper = np.zeros((0, Nu + ns)), np.zeros(0), np.zeros(0)
-        return H, q, A, lower, upper, ns
+            A, keep = np.zeros((0, Nu + ns)), np.zeros(0, dtype=bool)
+        if len(cache) > 8:
+            cache.clear()
+        cache[key] = out = (H, qG, A, keep, pieces, ns)
+        return out
 
     def qp_problem(self, f, r, u_prev, limits=None):
         """The QP of eq. 2.44 as a cvxpy problem, written the way the lesson reads it; returns ``(problem, du)``.
