@@ -30,6 +30,7 @@ parts:
       - file: book/choosing/choosing
         sections:
           - file: book/choosing/which_controller
+          - file: book/choosing/constrained
   - caption: Exercises
     chapters:
       - file: exercises/01_dead_time
