@@ -228,8 +228,8 @@ def test_batch_equals_step_for_both_methods_and_all_limit_kinds():
 
 def test_bad_input_is_refused_clearly():
     H = dt.GPC(MOTOR, 10, 2, 0.0, Ts=TS).H
-    with pytest.raises(ValueError, match="Nu = 2"):
-        CSG(dt.GPC(MOTOR, 10, 3, 0.0, Ts=TS).H)
+    with pytest.raises(ValueError, match="Nu = 2 or Nu = 3"):
+        CSG(dt.GPC(MOTOR, 10, 4, 0.0, Ts=TS).H)         # Nu = 3 is tests/test_csg3.py's
     with pytest.raises(ValueError, match="positive definite"):
         CSG([[1.0, 2.0], [2.0, 1.0]])
     with pytest.raises(ValueError, match="symmetric"):

@@ -1,4 +1,4 @@
-"""The control signal governor (thesis chapter 5): the constrained GPC move for ``Nu = 2`` without an optimizer.
+"""The control signal governor (thesis chapter 5): the constrained GPC move for ``Nu = 2`` or 3 without an optimizer.
 
 With a control horizon of two, the GPC's QP (eq. 2.44) has two unknowns,
 ``x = (Δu(k), Δu(k+1))``, and its cost is ``1/2 (x - x_UC)' H (x - x_UC)``
@@ -37,8 +37,61 @@ the point of the polygon nearest to ``x_UC`` in the metric of ``H``
     orientations (``Δu(k)``, ``Δu(k+1)``, ``Δu(k) + Δu(k+1)``) is a
     candidate: the answer is the best of at most three clamped projections.
 
+**Three moves** (``Nu = 3``, a 3x3 ``H``; beyond the thesis, issue 17).
+The unknowns are ``x = (Δu(k), Δu(k+1), Δu(k+2))`` and the 12 half-spaces
+``Δu_min <= x_i <= Δu_max``, ``u_min <= u(k-1) + x_1 + ... + x_i <= u_max``
+(``i = 1, 2, 3``) have six orientations. The increment and the magnitude
+limit of ``Δu(k)`` are parallel, so the tighter of each pair is the only one
+that matters: five orientations remain, ``a_1 = x_1``, ``a_2 = x_2``,
+``a_3 = x_3``, ``a_4 = x_1 + x_2`` and ``a_5 = x_1 + x_2 + x_3``, each with an
+interval (``[max(Δu_min, u_min - u(k-1)), min(Δu_max, u_max - u(k-1))]`` for
+``a_1``). An active set has at most three of them, at most one bound of
+each, with independent rows; of the ten triples two are dependent
+(``{x_1, x_2, x_1 + x_2}`` and ``{x_3, x_1 + x_2, x_1 + x_2 + x_3}``), so there
+are ``1 + 5*2 + 10*4 + 8*8 = 115`` active sets (173 if the two limits of
+``Δu(k)`` are kept apart). The rule below looks at far fewer:
+
+1. *A violated constraint is active.* As for two moves: at the optimum
+   ``x*``, ``H (x* - x_UC) = -A_S' mu`` over an independent active set ``S``
+   with multipliers of the right signs; if ``x_UC`` satisfied every
+   constraint of ``S``, ``(x* - x_UC)' H (x* - x_UC) = -sum mu_i a_i'(x* - x_UC)``
+   would be ``<= 0``, i.e. ``x* = x_UC``. So ``x*`` lies on the plane of a
+   bound that ``x_UC`` violates (at most one per orientation: five planes),
+   and it minimises the cost over the face of the polytope on that plane.
+2. *On such a plane the problem is the two-move one.* Let ``p`` be the
+   H-projection of ``x_UC`` on the plane; on the plane the cost is
+   ``J(p)`` plus the squared H-distance to ``p``. If ``p`` is feasible it is
+   the optimum (one active constraint, multiplier of the right sign: the
+   KKT conditions hold). Otherwise, by the argument of step 1 inside the
+   plane, the face's minimum lies on the line where the plane meets a
+   bound that ``p`` violates, and on that line the cost is a parabola in
+   the position ``t``: its minimum is the H-projection of ``x_UC`` on the
+   line clamped to the segment inside the polytope (the other three
+   orientations bound ``t``; an orientation dependent with the two is
+   constant on the line, and the segment is empty unless it holds).
+3. The optimum is the cheapest of these clamped points. The cost of each
+   is a sum of squares of residuals times constants (``J = d_i^2 w_i +
+   d_j^2 w_{j|i} + t^2``, with the line's direction of unit H-norm), so
+   the online work is projections, comparisons and a few products.
+
+At most five plane projections and ``5 * 4 = 20`` clamped segments are
+examined (worst case, ``x_UC`` violating all five orientations), instead of
+the 115 active sets. :meth:`CSG.step` also stops at the first point where
+the KKT conditions are seen to hold (a feasible plane projection; an
+unclamped line point whose plane multiplier,
+``mu_i = d_i w_i - nu_j a_i' H^-1 a_j / a_i' H^-1 a_i``, has the right sign; a
+vertex whose three multipliers ``(A_S H^-1 A_S')^-1 (A_S x_UC - b_S)`` do):
+on the benchmark's instances (the case study's loop and random optima,
+``bench/bench_csg.py``) it projects on about 1.3 planes and 2.3 segments
+per infeasible ``x_UC``. :meth:`CSG.batch` evaluates every candidate and
+keeps the cheapest. The same recursion works for any ``Nu`` (``2 Nu - 1``
+orientations, projections nested ``Nu - 1`` deep), but its worst case grows
+like ``(2 Nu - 1)! / Nu!``: 241 projections for ``Nu = 4``, 2937 for
+``Nu = 5`` (the benchmark counts them); there an active-set solver wins.
+
 Everything that depends only on ``H`` and the limits is computed once, at
-construction; :meth:`CSG.step` is then a few dozen float operations.
+construction; :meth:`CSG.step` is then a few dozen float operations
+(a few hundred for ``Nu = 3``).
 """
 
 from __future__ import annotations
@@ -67,22 +120,32 @@ def _limits(value, name, must_contain_zero):
     return lo, hi
 
 
-def _hessian(H):
+def _hessian(H, sizes=(2,)):
     try:
         H = np.asarray(H, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"H must be a 2x2 array of numbers, got {type(H).__name__}") from exc
-    if H.shape != (2, 2):
+        raise TypeError(f"H must be a 2x2 or 3x3 array of numbers, got {type(H).__name__}") from exc
+    if H.ndim != 2 or H.shape[0] != H.shape[1] or H.shape[0] not in sizes:
+        what = " or ".join(f"{n}x{n}" for n in sizes)
+        nus = " or ".join(f"Nu = {n}" for n in sizes)
         raise ValueError(
-            f"H must be the 2x2 Hessian of a GPC with Nu = 2 (the CSG exists for a control horizon of two); "
-            f"got shape {H.shape}"
+            f"H must be the {what} Hessian of a GPC with {nus} (the CSG exists for control horizons of "
+            f"{' and '.join(str(n) for n in sizes)}); got shape {H.shape}"
         )
     if not np.all(np.isfinite(H)):
         raise ValueError("H must be finite")
-    if abs(H[0, 1] - H[1, 0]) > 1e-10 * max(1.0, np.max(np.abs(H))):
-        raise ValueError(f"H must be symmetric, got H[0,1] = {H[0, 1]!r} and H[1,0] = {H[1, 0]!r}")
+    asym = np.max(np.abs(H - H.T))
+    if asym > 1e-10 * max(1.0, np.max(np.abs(H))):
+        i, j = np.unravel_index(np.argmax(np.abs(H - H.T)), H.shape)
+        raise ValueError(f"H must be symmetric, got H[{i},{j}] = {float(H[i, j])!r} and "
+                         f"H[{j},{i}] = {float(H[j, i])!r}")
     H = 0.5 * (H + H.T)
-    if H[0, 0] <= 0 or np.linalg.det(H) <= 1e-14 * H[0, 0] * H[1, 1]:
+    if H.shape == (2, 2):
+        pd = H[0, 0] > 0 and np.linalg.det(H) > 1e-14 * H[0, 0] * H[1, 1]
+    else:
+        d = np.diag(H)
+        pd = np.all(d > 0) and np.linalg.eigvalsh(H)[0] > 1e-14 * np.max(d)
+    if not pd:
         raise ValueError(f"H must be positive definite (the cost must have a unique minimum), got {H.tolist()}")
     return H
 
@@ -133,7 +196,7 @@ def csg_constants(H):
     >>> print(f"{k['gamma1']:.4f} {k['gamma2']:.4f} {k['K_du']:.3f} {k['K_u']:.4f}")
     -1.2210 -1.2575 1.221 0.2575
     """
-    H = _hessian(H)
+    H = _hessian(H, (2,))
     Hi = np.linalg.inv(H)
     out = {}
     for key, a in (("1", np.array([[0.0, 1.0]])), ("2", np.array([[1.0, 1.0]]))):
@@ -146,14 +209,66 @@ def csg_constants(H):
     return out
 
 
+# The five constraint orientations for Nu = 3 (rows a_i of A x): Δu(k), Δu(k+1), Δu(k+2),
+# u(k+1) - u(k-1) = Δu(k) + Δu(k+1) and u(k+2) - u(k-1) = Δu(k) + Δu(k+1) + Δu(k+2). The magnitude limit
+# of u(k) has the orientation of Δu(k): the two are merged into one interval.
+_A3 = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0]])
+# the two dependent triples of orientations: {Δu(k), Δu(k+1), u(k+1)} and {Δu(k+2), u(k+1), u(k+2)}
+_DEPENDENT3 = ({0, 1, 3}, {2, 3, 4})
+
+
+def _tables3(H):
+    """Everything the Nu = 3 rule needs that depends on H only (see the module docstring).
+
+    In the values ``z = A x`` of the five orientations: ``K[i]`` moves ``z`` from ``x_UC`` to its
+    H-projection on plane ``i`` per unit of the plane's residual, ``w[i]`` turns the squared residual
+    into the cost; ``KL[i][j]``, ``WL[i][j]`` do the same from the projection on plane ``i`` to the
+    line of planes ``i`` and ``j``, ``CL[i][j]`` corrects the multiplier of plane ``i`` there;
+    ``DL[i][j]`` is the line's direction (in ``z``, scaled to unit H-norm: the cost grows by
+    ``t**2``), ``WV[i, j, k]`` the matrix that gives the three multipliers at a vertex.
+    """
+    A = _A3
+    Hi = np.linalg.inv(H)
+    M = A @ Hi @ A.T                                  # a_i' H^-1 a_j
+    n = np.diag(M).copy()
+    K = [(A @ (Hi @ A[i]) / n[i]).tolist() for i in range(5)]
+    w = (1.0 / n).tolist()
+    KL = [[None] * 5 for _ in range(5)]
+    WL = [[0.0] * 5 for _ in range(5)]
+    CL = [[0.0] * 5 for _ in range(5)]
+    DL = [[None] * 5 for _ in range(5)]
+    for i in range(5):
+        gi = Hi @ A[i] / n[i]
+        for j in range(5):
+            if i == j:
+                continue
+            u = Hi @ A[j] - gi * M[i, j]              # H^-1 a_j made H-orthogonal to plane i's normal
+            den = float(A[j] @ u)
+            k = A @ u / den
+            k[i], k[j] = 0.0, 1.0
+            KL[i][j] = k.tolist()
+            WL[i][j] = 1.0 / den
+            CL[i][j] = float(M[i, j] / n[i])
+            d = np.cross(A[i], A[j])                  # integer direction: exact zeros where dependent
+            DL[i][j] = ((A @ d) / np.sqrt(d @ H @ d)).tolist()
+    WV = {}
+    for i in range(5):
+        for j in range(5):
+            for k in range(5):
+                if len({i, j, k}) == 3 and {i, j, k} not in _DEPENDENT3:
+                    WV[i, j, k] = np.linalg.inv(M[np.ix_([i, j, k], [i, j, k])]).tolist()
+    return K, w, KL, WL, CL, DL, WV
+
+
 class CSG:
-    """The constrained GPC move for ``Nu = 2`` from the unconstrained one (thesis section 5.2).
+    """The constrained GPC move for ``Nu = 2`` (thesis section 5.2) or ``Nu = 3`` from the unconstrained one.
 
     Parameters
     ----------
-    H : array (2, 2)
+    H : array (2, 2) or (3, 3)
         Hessian of the GPC's cost in ``Δu = (Δu(k), Δu(k+1))`` (``GPC.H``,
-        eq. 2.37); any positive multiple gives the same moves.
+        eq. 2.37), or in ``(Δu(k), Δu(k+1), Δu(k+2))`` for a control horizon
+        of three; any positive multiple gives the same moves.
     du_limits : (Δu_min, Δu_max) or None
         Limits of both increments; must contain 0. None: no increment limit
         (Algorithm 6).
@@ -162,7 +277,7 @@ class CSG:
         (Algorithm 5).
     method : {"exact", "thesis"}
         ``"exact"``: the QP's first move; ``"thesis"``: Algorithm 7 as printed
-        (see the module docstring).
+        (see the module docstring; ``Nu = 2`` only).
 
     Notes
     -----
@@ -177,10 +292,12 @@ class CSG:
     Attributes
     ----------
     H, du_limits, u_limits, method
-    K_du, K_u : float
-        Gains of eq. 5.34 (``K_Δu`` and ``K_u``).
-    gamma1, gamma2 : float
-        Slopes of eq. 5.31.
+    Nu : int
+        Control horizon, 2 or 3 (from the shape of ``H``).
+    K_du, K_u : float or None
+        Gains of eq. 5.34 (``K_Δu`` and ``K_u``); None for ``Nu = 3``.
+    gamma1, gamma2 : float or None
+        Slopes of eq. 5.31; None for ``Nu = 3``.
 
     Examples
     --------
@@ -196,18 +313,38 @@ class CSG:
     (1.0, 1.0, 0.5)
     >>> csg.K_du, csg.K_u
     (2.0, -2.0)
+
+    With three moves (the GPC of section 5.4 with ``Nu = 3``, ``|Δu| <= 1``,
+    ``0 <= u <= 14``), an unconstrained third move of -3 makes the governor
+    raise the first one from 0.8 to its limit:
+
+    >>> g3 = dt.GPC(dt.DelayedTF([2.0], [1, 12, 24]), 10, Nu=3, lam=0.0, Ts=0.02)
+    >>> csg3 = dt.CSG(g3.H, du_limits=(-1.0, 1.0), u_limits=(0.0, 14.0))
+    >>> csg3.Nu, round(csg3.step(0.8, 0.9, -3.0, 1.0), 6), csg3.step(0.8, 0.9, -0.5, 1.0)
+    (3, 1.0, 0.8)
     """
 
     def __init__(self, H, du_limits=None, u_limits=None, method="exact"):
-        H = _hessian(H)
+        H = _hessian(H, (2, 3))
         if method not in ("exact", "thesis"):
             raise ValueError(f"method must be 'exact' or 'thesis', got {method!r}")
+        self.Nu = H.shape[0]
+        if self.Nu == 3 and method == "thesis":
+            raise ValueError("method='thesis' (Algorithm 7) exists for Nu = 2 only (a 2x2 H); "
+                             "use method='exact' with a 3x3 H")
         self.H = H
         self.method = method
         self._dlo, self._dhi = _limits(du_limits, "du_limits", True)
         self._ulo, self._uhi = _limits(u_limits, "u_limits", False)
         self.du_limits = None if du_limits is None else (self._dlo, self._dhi)
         self.u_limits = None if u_limits is None else (self._ulo, self._uhi)
+        if self.Nu == 3:
+            self.gamma1 = self.gamma2 = self.K_du = self.K_u = None
+            self._t3 = _tables3(H)
+            step = self._make_step_exact3()
+            step.__doc__ = CSG.step.__doc__
+            self.step = step
+            return
         k = csg_constants(H)
         self.gamma1, self.gamma2 = float(k["gamma1"]), float(k["gamma2"])
         self.K_du, self.K_u = float(k["K_du"]), float(k["K_u"])
@@ -222,13 +359,17 @@ class CSG:
         self.step = step
 
     def __repr__(self):
+        if self.Nu == 3:
+            return f"CSG(Nu=3, method={self.method!r}, du_limits={self.du_limits}, u_limits={self.u_limits})"
         return (f"CSG(method={self.method!r}, du_limits={self.du_limits}, u_limits={self.u_limits}, "
                 f"K_du={self.K_du:.4g}, K_u={self.K_u:.4g})")
 
     # ------------------------------------------------------------ one move
-    def step(self, du_uc0, du_uc1, u_prev):  # replaced per instance by the chosen method
-        """Constrained first move ``Δu*(k)`` from the unconstrained ``(Δu_UC(k), Δu_UC(k+1))`` and ``u(k-1)``.
+    def step(self, du_uc0, du_uc1, *args):  # replaced per instance by the chosen method
+        """Constrained first move ``Δu*(k)`` from the unconstrained moves and ``u(k-1)``.
 
+        ``step(du_uc0, du_uc1, u_prev)`` for ``Nu = 2`` and
+        ``step(du_uc0, du_uc1, du_uc2, u_prev)`` for ``Nu = 3`` (a 3x3 ``H``).
         With ``method="thesis"`` this is Algorithm 7 (eq. 5.35); with
         ``"exact"``, the first move of the QP of eq. 2.44. Arguments are not
         validated (see the class Notes).
@@ -239,9 +380,11 @@ class CSG:
             ``Δu_UC(k)``, the unconstrained first increment (eq. 2.38 or 5.38).
         du_uc1 : float
             ``Δu_UC(k+1)``, the unconstrained second increment (eq. 5.49).
-        u_prev : float
-            ``u(k-1)``, the control applied at the previous sample; it must
-            lie inside ``u_limits``.
+        *args : float
+            ``u_prev`` for ``Nu = 2``; ``du_uc2, u_prev`` for ``Nu = 3``.
+            ``du_uc2`` is ``Δu_UC(k+2)``, the unconstrained third increment;
+            ``u_prev`` is ``u(k-1)``, the control applied at the previous
+            sample, and must lie inside ``u_limits``.
 
         Returns
         -------
@@ -258,6 +401,19 @@ class CSG:
         >>> csg = dt.CSG([[2.0, 1.0], [1.0, 2.0]], du_limits=(-1.0, 1.0), u_limits=(0.0, 1.5))
         >>> round(csg.step(0.5, 2.0, 1.0), 6)
         -0.5
+
+        With ``Nu = 3`` and ``H = 2 I`` (the cost is then the squared
+        distance), increments within ``±1`` and ``u`` within ``[0, 2]`` at
+        ``u(k-1) = 0``: the unconstrained moves ``(1.5, 0, 0)`` break only the
+        first increment limit (answer 1); ``(1, 1, 1)`` would take ``u(k+2)``
+        to 3, and the nearest feasible moves are its projection on
+        ``u(k+2) = 2``, ``(2/3, 2/3, 2/3)``; ``(1, 1, -1.5)`` breaks only the
+        third increment limit, which this diagonal ``H`` corrects without
+        touching ``Δu(k)``:
+
+        >>> csg3 = dt.CSG(2.0 * np.eye(3), du_limits=(-1.0, 1.0), u_limits=(0.0, 2.0))
+        >>> [round(csg3.step(*x, 0.0), 6) for x in ((1.5, 0.0, 0.0), (1.0, 1.0, 1.0), (1.0, 1.0, -1.5))]
+        [1.0, 0.666667, 1.0]
         """
         raise NotImplementedError  # pragma: no cover
 
@@ -359,6 +515,185 @@ class CSG:
 
         return step
 
+    def _make_step_exact3(self):
+        # The rule of the module docstring for Nu = 3, early exits certified by the KKT conditions.
+        K, w, KL, WL, CL, DL, WV = self._t3
+        dlo, dhi, ulo, uhi = self._dlo, self._dhi, self._ulo, self._uhi
+        inf = _INF
+        others = [tuple(k for k in range(5) if k != i) for i in range(5)]
+        thirds = [[tuple(k for k in range(5) if k != i and k != j) for j in range(5)] for i in range(5)]
+
+        def step(du_uc0, du_uc1, du_uc2, u_prev):
+            c = ulo - u_prev
+            e = uhi - u_prev
+            s2 = du_uc0 + du_uc1
+            s3 = s2 + du_uc2
+            a1 = dlo if dlo > c else c
+            b1 = dhi if dhi < e else e
+            if (a1 <= du_uc0 <= b1 and dlo <= du_uc1 <= dhi and dlo <= du_uc2 <= dhi
+                    and c <= s2 <= e and c <= s3 <= e):
+                return du_uc0                   # the unconstrained optimum is feasible
+            r = (du_uc0, du_uc1, du_uc2, s2, s3)
+            lo = (a1, dlo, dlo, c, c)
+            hi = (b1, dhi, dhi, e, e)
+            best_x = du_uc0
+            best_j = inf
+            for i in range(5):                  # planes of the constraints x_UC violates
+                ri = r[i]
+                if ri > hi[i]:
+                    bi = hi[i]
+                elif ri < lo[i]:
+                    bi = lo[i]
+                else:
+                    continue
+                di = ri - bi
+                Ki = K[i]
+                p = [r[0] - Ki[0] * di, r[1] - Ki[1] * di, r[2] - Ki[2] * di, r[3] - Ki[3] * di,
+                     r[4] - Ki[4] * di]         # the H-projection of x_UC on the plane
+                p[i] = bi
+                viol = []
+                for k in others[i]:
+                    pk = p[k]
+                    if pk > hi[k]:
+                        viol.append((k, hi[k]))
+                    elif pk < lo[k]:
+                        viol.append((k, lo[k]))
+                if not viol:
+                    return p[0]                 # feasible, one active constraint: the optimum
+                mi = di * w[i]
+                Ji = di * mi
+                Ci = CL[i]
+                for j, bj in viol:              # lines in the plane that the projection violates
+                    dj = p[j] - bj
+                    nj = dj * WL[i][j]
+                    Kj = KL[i][j]
+                    z = [p[0] - Kj[0] * dj, p[1] - Kj[1] * dj, p[2] - Kj[2] * dj, p[3] - Kj[3] * dj,
+                         p[4] - Kj[4] * dj]     # the H-projection of x_UC on the line
+                    z[i] = bi
+                    z[j] = bj
+                    D = DL[i][j]
+                    tmin = -inf
+                    tmax = inf
+                    kmin = kmax = -1
+                    for k in thirds[i][j]:      # the segment of the line inside the polytope
+                        Dk = D[k]
+                        zk = z[k]
+                        if Dk > 0.0:
+                            t1 = (lo[k] - zk) / Dk
+                            t2 = (hi[k] - zk) / Dk
+                        elif Dk < 0.0:
+                            t1 = (hi[k] - zk) / Dk
+                            t2 = (lo[k] - zk) / Dk
+                        else:                   # constant on the line (a dependent triple)
+                            tol = 1e-12 * (1.0 + abs(zk))
+                            if zk < lo[k] - tol or zk > hi[k] + tol:
+                                tmin = inf
+                                tmax = -inf
+                                break
+                            continue
+                        if t1 > tmin:
+                            tmin = t1
+                            kmin = k
+                        if t2 < tmax:
+                            tmax = t2
+                            kmax = k
+                    if tmin > tmax:             # empty, or a single point up to rounding
+                        if not tmin - tmax <= 1e-12 * (1.0 + abs(tmin) + abs(tmax)):
+                            continue
+                        t = 0.5 * (tmin + tmax)
+                    elif tmin > 0.0 or tmax < 0.0:
+                        if tmin > 0.0:          # clamped: the vertex of planes i, j, k
+                            t = tmin
+                            k = kmin
+                            bk = lo[k] if D[k] > 0.0 else hi[k]
+                        else:
+                            t = tmax
+                            k = kmax
+                            bk = hi[k] if D[k] > 0.0 else lo[k]
+                        W = WV[i, j, k]
+                        dj0 = r[j] - bj
+                        dk = r[k] - bk
+                        m0 = W[0][0] * di + W[0][1] * dj0 + W[0][2] * dk
+                        m1 = W[1][0] * di + W[1][1] * dj0 + W[1][2] * dk
+                        m2 = W[2][0] * di + W[2][1] * dj0 + W[2][2] * dk
+                        if (m0 * di >= 0.0 and (m1 >= 0.0 if bj == hi[j] else m1 <= 0.0)
+                                and (m2 >= 0.0 if bk == hi[k] else m2 <= 0.0)):
+                            return z[0] + t * D[0]  # KKT holds at the vertex: the optimum
+                    else:
+                        if (mi - nj * Ci[j]) * di >= 0.0:
+                            return z[0]         # KKT holds on the line: the optimum
+                        t = 0.0
+                    J = Ji + dj * nj + t * t
+                    if J < best_j:
+                        best_j = J
+                        best_x = z[0] + t * D[0]
+            return best_x
+
+        return step
+
+    def _batch_exact3(self, X, up):
+        # Every candidate of the rule at once; the cheapest feasible one is the optimum.
+        K, w, KL, WL, CL, DL, WV = self._t3
+        dlo, dhi = self._dlo, self._dhi
+        c = self._ulo - up
+        e = self._uhi - up
+        x0 = X[:, 0]
+        s2 = x0 + X[:, 1]
+        r = [x0, X[:, 1], X[:, 2], s2, s2 + X[:, 2]]
+        lo = [np.maximum(dlo, c), np.full_like(x0, dlo), np.full_like(x0, dlo), c, c]
+        hi = [np.minimum(dhi, e), np.full_like(x0, dhi), np.full_like(x0, dhi), e, e]
+        inside = [(r[k] >= lo[k]) & (r[k] <= hi[k]) for k in range(5)]
+        ok0 = inside[0] & inside[1] & inside[2] & inside[3] & inside[4]
+        best = np.where(ok0, 0.0, _INF)
+        out = x0.copy()
+        for i in range(5):
+            vi = ~inside[i]
+            if not vi.any():
+                continue
+            bi = np.where(r[i] > hi[i], hi[i], lo[i])
+            di = np.where(vi, r[i] - bi, 0.0)
+            p = [r[k] - K[i][k] * di for k in range(5)]
+            p[i] = np.where(vi, bi, r[i])
+            pin = [(p[k] >= lo[k]) & (p[k] <= hi[k]) for k in range(5)]
+            pin[i] = np.ones_like(vi)
+            Ji = di * di * w[i]
+            take = vi & pin[0] & pin[1] & pin[2] & pin[3] & pin[4] & (Ji < best)
+            out = np.where(take, p[0], out)
+            best = np.where(take, Ji, best)
+            for j in range(5):
+                if j == i:
+                    continue
+                vj = vi & ~pin[j]
+                if not vj.any():
+                    continue
+                bj = np.where(p[j] > hi[j], hi[j], lo[j])
+                dj = np.where(vj, p[j] - bj, 0.0)
+                z = [p[k] - KL[i][j][k] * dj for k in range(5)]
+                D = DL[i][j]
+                tmin = np.full_like(x0, -_INF)
+                tmax = np.full_like(x0, _INF)
+                ok = vj.copy()
+                for k in range(5):
+                    if k == i or k == j:
+                        continue
+                    if D[k] == 0.0:
+                        tol = 1e-12 * (1.0 + np.abs(z[k]))
+                        ok &= (z[k] >= lo[k] - tol) & (z[k] <= hi[k] + tol)
+                        continue
+                    t1 = (lo[k] - z[k]) / D[k]
+                    t2 = (hi[k] - z[k]) / D[k]
+                    if D[k] < 0.0:
+                        t1, t2 = t2, t1
+                    tmin = np.maximum(tmin, t1)
+                    tmax = np.minimum(tmax, t2)
+                ok &= tmin - tmax <= 1e-12 * (1.0 + np.abs(tmin) + np.abs(tmax))
+                t = np.minimum(np.maximum(0.0, tmin), np.maximum(tmin, tmax))
+                J = Ji + dj * dj * WL[i][j] + t * t
+                take = ok & (J < best)
+                out = np.where(take, z[0] + t * D[0], out)
+                best = np.where(take, J, best)
+        return out
+
     def _make_step_thesis(self):
         """Algorithm 7, line by line (eqs. 5.23, 5.29, 5.32-5.35)."""
         dlo, dhi, ulo, uhi = self._dlo, self._dhi, self._ulo, self._uhi
@@ -393,15 +728,18 @@ class CSG:
 
     # ------------------------------------------------------------- arrays
     def batch(self, du_uc, u_prev):
-        """:meth:`step` for many instances at once: ``du_uc`` (n, 2), ``u_prev`` (n,) -> ``Δu*(k)`` (n,).
+        """:meth:`step` for many instances at once: ``du_uc`` (n, Nu), ``u_prev`` (n,) -> ``Δu*(k)`` (n,).
 
         Vectorised with numpy (in blocks that stay in the cache); the same
-        moves as :meth:`step`, but the arrays are validated.
+        moves as :meth:`step` (for ``Nu = 3`` equal to rounding: the branch-free
+        form compares every candidate's cost instead of stopping early), but
+        the arrays are validated.
 
         Parameters
         ----------
-        du_uc : array_like (n, 2)
-            Rows ``(Δu_UC(k), Δu_UC(k+1))``, finite.
+        du_uc : array_like (n, Nu)
+            Rows ``(Δu_UC(k), Δu_UC(k+1))`` for ``Nu = 2``,
+            ``(Δu_UC(k), Δu_UC(k+1), Δu_UC(k+2))`` for ``Nu = 3``; finite.
         u_prev : float or array_like (n,)
             ``u(k-1)`` of each row (a scalar is broadcast), finite and inside
             ``u_limits``.
@@ -422,19 +760,29 @@ class CSG:
         >>> csg = dt.CSG([[2.0, 1.0], [1.0, 2.0]], du_limits=(-1.0, 1.0))
         >>> csg.batch([[2.0, 0.0], [0.5, 2.0], [0.5, 0.5]], 0.0).tolist()
         [1.0, 1.0, 0.5]
+        >>> csg3 = dt.CSG(2.0 * np.eye(3), du_limits=(-1.0, 1.0), u_limits=(0.0, 2.0))
+        >>> csg3.batch([[1.5, 0.0, 0.0], [1.0, 1.0, 1.0]], 0.0).round(6).tolist()
+        [1.0, 0.666667]
         """
         du_uc = np.asarray(du_uc, dtype=float)
         u_prev = np.asarray(u_prev, dtype=float)
-        if du_uc.ndim != 2 or du_uc.shape[1] != 2:
-            raise ValueError(f"du_uc must have shape (n, 2), got {du_uc.shape}")
+        nu = self.Nu
+        if du_uc.ndim != 2 or du_uc.shape[1] != nu:
+            raise ValueError(f"du_uc must have shape (n, {nu}) for Nu = {nu}, got {du_uc.shape}")
         u_prev = np.broadcast_to(u_prev, du_uc.shape[:1])
         if not (np.all(np.isfinite(du_uc)) and np.all(np.isfinite(u_prev))):
             raise ValueError("du_uc and u_prev must be finite")
         if self.u_limits is not None and (np.any(u_prev < self._ulo) or np.any(u_prev > self._uhi)):
             raise ValueError(f"u_prev must lie inside u_limits {self.u_limits}")
-        kernel = self._batch_thesis if self.method == "thesis" else self._batch_exact
         n = du_uc.shape[0]
         out = np.empty(n)
+        if nu == 3:
+            X = np.ascontiguousarray(du_uc)
+            with np.errstate(invalid="ignore", over="ignore"):
+                for i in range(0, n, _BLOCK):
+                    out[i:i + _BLOCK] = self._batch_exact3(X[i:i + _BLOCK], u_prev[i:i + _BLOCK])
+            return out
+        kernel = self._batch_thesis if self.method == "thesis" else self._batch_exact
         x1, x2 = np.ascontiguousarray(du_uc[:, 0]), np.ascontiguousarray(du_uc[:, 1])
         # blocks that stay in the processor's cache: the kernels make a few dozen temporaries
         for i in range(0, n, _BLOCK):
