@@ -197,3 +197,71 @@ def test_tuning_rules_refuse_numbers_that_overflow(plant, T0, match):
     if "800" not in plant:
         with pytest.raises(ValueError, match=match):
             dt.pid_from_fsp(plant, T0)
+
+
+@pytest.mark.parametrize("alpha_L", [0.5, 1.5, 1.6, 4.0, 7.8, 7.9, 30.0, 1e6])
+def test_rhp_zero_count_of_a_retarded_equation_in_closed_form(alpha_L):
+    """``s + alpha e^{-Ls}``: a pair of roots crosses into Re s > 0 each time ``alpha L`` passes pi/2 + 2 pi k."""
+    from deadtime.fsp import _rhp_zero_count
+
+    L, alpha = 2.0, alpha_L / 2.0
+    a, b = np.array([1.0, 0.0]), np.array([alpha])
+    n_true = 2 * int(np.sum(np.pi / 2 + 2 * np.pi * np.arange(10 ** 6) < alpha_L))
+    count = _rhp_zero_count(lambda s: s + alpha * np.exp(-L * s), a, b, scale=alpha, delay=L)
+    assert count == n_true
+    with pytest.raises(TypeError, match="delay"):
+        _rhp_zero_count(lambda s: s + alpha * np.exp(-L * s), a, b, scale=alpha)
+
+
+def _dense_unwrap_count(d):
+    """RHP poles of C_eq by brute force: unwrap arg Q(jw) on a linear grid of 0.05 rad of e^{-jwL} per step.
+
+    The grid runs to 30 times the last frequency where |b| > |a| (found on a coarse log scan); beyond it
+    the phase of Q follows that of a(jw) to within |b/a| < 1/30 rad. The zero at s = 1/T that C_eq's
+    numerator shares is removed, as unstable_pole_count does.
+    """
+    n, a, b = d._polys()
+    L = d.model.L
+    ws = np.logspace(-3, 8, 2201)
+    big = np.flatnonzero(np.abs(np.polyval(b, 1j * ws)) > np.abs(np.polyval(a, 1j * ws)))
+    w_top = 30 * ws[big[-1] + 1]
+    w = np.concatenate([np.logspace(-9, -2, 5000)[:-1], np.arange(0.01, w_top, 0.05 / L)])
+    Q = np.polyval(a, 1j * w) + np.polyval(b, 1j * w) * np.exp(-1j * L * w)
+    ph = np.unwrap(np.angle(Q))
+    q = lambda w0: abs(np.polyval(a, 1j * w0) + np.polyval(b, 1j * w0) * np.exp(-1j * L * w0))  # noqa: E731
+    k = int(round(np.log10(q(1e-8) / q(1e-9))))
+    deg = a.size - 1
+    end = (deg - k) * np.pi / 2 + np.angle(a[0])
+    tail = (end - (ph[-1] - k * np.pi / 2) + np.pi) % (2 * np.pi) - np.pi
+    n_r = ((deg - k) - 2 * (ph[-1] - ph[0] + tail) / np.pi) / 2
+    assert abs(n_r - round(n_r)) < 0.05
+    return int(round(n_r)) - (1 if d.model.kind == "unstable" else 0)
+
+
+@pytest.mark.parametrize("ratio, t0", [(3.0, 0.3), (4.0, 1.0), (5.0, 1.0), (6.0, 1.0)])
+def test_unstable_pole_count_at_long_dead_times_against_a_dense_unwrap(ratio, t0):
+    """Unstable FOPDT, L/tau up to 6: C_eq has hundreds of RHP poles (the old log-grid count lost turns)."""
+    d = dt.fsp_tuning(dt.ufopdt(1.0, 1.0, ratio), t0 * ratio)
+    assert d.unstable_pole_count() == _dense_unwrap_count(d)
+
+
+@pytest.mark.parametrize("ratio, t0", [(10.0, 1.0), (20.0, 0.3), (20.0, 1.0), (20.0, 3.0)])
+def test_unstable_pole_count_where_no_grid_can_reach(ratio, t0):
+    """L/tau = 20: |b| > |a| up to w L ~ 1e10, so C_eq has ~3e9 RHP poles (it used to raise RuntimeError).
+
+    Where |b(jw)| > |a(jw)| the zeros of a + b e^{-Ls} form a chain in Re s > 0 with imaginary parts
+    2 pi / L apart, so their number is w_c L / pi up to a few, w_c the last frequency where |a| = |b|
+    (found here by brentq on a log scan).
+    """
+    from scipy.optimize import brentq
+
+    d = dt.fsp_tuning(dt.ufopdt(1.0, 1.0, ratio), t0 * ratio)
+    n, a, b = d._polys()
+    f = lambda w: np.log(abs(np.polyval(a, 1j * w))) - np.log(abs(np.polyval(b, 1j * w)))  # noqa: E731
+    ws = np.logspace(-3, 12, 1501)
+    v = np.array([f(w) for w in ws])
+    i = np.flatnonzero(np.sign(v[:-1]) != np.sign(v[1:]))[-1]
+    w_c = brentq(f, ws[i], ws[i + 1], rtol=1e-15)
+    count = d.unstable_pole_count()
+    assert count > 1e4
+    assert abs(count - w_c * ratio / np.pi) <= 2

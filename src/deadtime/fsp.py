@@ -250,40 +250,111 @@ def tuning_arithmetic(model, T0):
         ) from exc
 
 
-def _rhp_zero_count(Q, a, b, scale):
-    """Zeros in Re s > 0 of the retarded quasi-polynomial ``Q = a(s) + b(s) e^{-Ls}``.
+def _poly_arg_change(roots, w1, w2):
+    """Change of the continuous argument of ``prod (jw - z_i)`` from ``w1`` to ``w2`` (``w2`` may be inf).
+
+    Each factor ``jw - z`` turns by less than pi along a segment of the imaginary axis that does not
+    pass through ``z``, so the principal angle of the ratio of its two ends is its continuous change.
+    """
+    z = np.asarray(roots, dtype=complex)
+    if z.size == 0:
+        return 0.0
+    end = np.full(z.shape, 1j) if np.isinf(w2) else 1j * w2 - z
+    return float(np.sum(np.angle(end / (1j * w1 - z))))
+
+
+def _modulus_crossings(a, b, w_lo):
+    """The frequencies ``w > w_lo`` where ``|a(jw)| = |b(jw)|``, sorted, each refined to rounding.
+
+    Candidates are the positive real roots of the even polynomial ``|a(jw)|^2 - |b(jw)|^2`` in ``w``
+    and, as a safeguard against roots lost to the coefficients' dynamic range, the sign changes of
+    ``log|a| - log|b|`` on a log grid up to ten times the largest candidate; every sign change is
+    then bracketed between points of known sign and refined by ``brentq`` on
+    ``log|a(jw)| - log|b(jw)|``, which is evaluated accurately at any frequency.
+    """
+    from scipy.optimize import brentq
+
+    def f(w):
+        s = 1j * np.asarray(w, dtype=float)
+        return np.log(np.abs(np.polyval(a, s))) - np.log(np.abs(np.polyval(b, s)))
+
+    jpow_a = np.array([1j ** k for k in range(a.size - 1, -1, -1)])
+    jpow_b = np.array([1j ** k for k in range(b.size - 1, -1, -1)])
+    A, B = a * jpow_a, b * jpow_b                      # a(jw), b(jw) as polynomials in w
+    p = np.real(np.polysub(np.polymul(A, A.conj()), np.polymul(B, B.conj())))
+    r = np.roots(np.trim_zeros(p, "f")) if np.count_nonzero(p) > 1 else np.zeros(0)
+    cand = np.sort(np.abs(r.real[(np.abs(r.imag) <= 1e-6 * np.abs(r)) & (r.real > 0)]))
+    top = 10.0 * max([w_lo] + [abs(z) for z in r])
+    scan = np.logspace(np.log10(w_lo), np.log10(top), max(int(100 * np.log10(top / w_lo)), 2) + 1)
+    pts = np.unique(np.concatenate([scan, cand, cand * (1 - 1e-9), cand * (1 + 1e-9)]))
+    pts = pts[pts >= w_lo]
+    fv = f(pts)
+    out = []
+    for i in np.flatnonzero(np.sign(fv[:-1]) * np.sign(fv[1:]) < 0):
+        out.append(brentq(f, pts[i], pts[i + 1], xtol=1e-300, rtol=1e-15, maxiter=400))
+    out += [float(w) for w, v in zip(pts, fv) if v == 0.0]
+    return np.array(sorted(set(out)))
+
+
+def _rhp_zero_count(Q, a, b, scale, delay=None):
+    """Zeros in Re s > 0 of the retarded quasi-polynomial ``Q = a(s) + b(s) e^{-Ls}`` (``L = delay``).
 
     Argument principle along ``s = jw``: with ``k`` zeros at ``s = 0`` divided
     out, ``Q/s^k`` of degree ``n - k`` winds by ``pi/2 ((n - k) - 2 n_R)`` as
     ``w`` goes from 0 to infinity (``deg b < deg a`` makes the delay term vanish
     at high frequency, as for a polynomial). ``scale`` (rad/s) is a typical
     frequency of the loop.
+
+    The winding is computed exactly, without sampling the fast turns of
+    ``e^{-jwL}`` (an FSP of an unstable process with a long dead time has
+    ``|b| > |a|`` up to ``w L`` of 1e10: billions of turns). The frequencies
+    where ``|a(jw)| = |b(jw)|`` cut the axis into intervals; on one where
+    ``|a| <= |b|``, ``Q = b e^{-jwL} (1 + (a/b) e^{jwL})`` and the last factor
+    keeps a non-negative real part, so the argument of ``Q`` changes by that of
+    ``b``, minus ``L`` times the length of the interval, plus the change of the
+    principal argument of that factor between the two ends; where
+    ``|a| >= |b|``, likewise with ``Q = a (1 + (b/a) e^{-jwL})``. The argument
+    of a polynomial is followed through its roots.
     """
     a = np.trim_zeros(np.asarray(a, dtype=float), "f")
     b = np.trim_zeros(np.asarray(b, dtype=float), "f")
     n = a.size - 1
     if b.size >= a.size:
         raise ValueError("the quasi-polynomial is not of retarded type (deg b >= deg a)")
-    # zeros at the origin: slope of log|Q| over a decade far below the loop's frequencies
-    w_lo = 1e-5 * scale
+    if b.size and delay is None:
+        raise TypeError("the delay of the quasi-polynomial is needed when b is not zero")
+    L = float(delay or 0.0)
+    # zeros at the origin: slope of log|Q| over a decade far below the loop's frequencies (and so low
+    # that the delay turns by less than 1e-4 rad below it)
+    w_lo = min(1e-5 * scale, 1e-4 / L) if L > 0 else 1e-5 * scale
     q1, q2 = abs(Q(1j * w_lo)), abs(Q(10j * w_lo))
     k = int(np.round(np.log10(q2 / q1))) if q1 > 0 else 0
     k = max(k, 0)
-    # frequency above which the delay term is below 1e-3 of a(jw)
-    roots = np.roots(a) if n > 0 else np.zeros(0)
-    w_hi = 10 * max([scale] + [abs(r) for r in roots])
-    while abs(np.polyval(b, 1j * w_hi)) > 1e-3 * abs(np.polyval(a, 1j * w_hi)):
-        w_hi *= 10
-        if w_hi > 1e12 * scale:  # pragma: no cover - retarded type guarantees termination
-            raise RuntimeError("could not reach the high-frequency asymptote")
-    w = np.concatenate([[0.0], np.logspace(np.log10(w_lo), np.log10(w_hi), 20000)])
-    vals = Q(1j * w[1:]) / (1j * w[1:]) ** k
-    q0 = vals[0]
-    ph = np.unwrap(np.angle(np.concatenate([[q0], vals])))
-    # from w_hi to infinity the phase follows a(jw)/(jw)^k, which tends to (n - k) pi/2 + arg(a0)
-    end = (n - k) * np.pi / 2 + np.angle(a[0])
-    tail = (end - ph[-1] + np.pi) % (2 * np.pi) - np.pi
-    delta = ph[-1] - ph[0] + tail
+    ra = np.roots(a) if n > 0 else np.zeros(0)
+    rb = np.roots(b) if b.size > 1 else np.zeros(0)
+    cuts = _modulus_crossings(a, b, w_lo) if b.size else np.zeros(0)
+    if cuts.size:
+        w_lo = min(w_lo, 1e-3 * cuts[0])
+    edges = np.concatenate([[w_lo], cuts, [np.inf]])
+
+    def factor_arg(w, b_dominates):
+        s = 1j * w
+        if b_dominates:
+            return np.angle(1.0 + np.polyval(a, s) / np.polyval(b, s) * np.exp(1j * w * L))
+        return np.angle(1.0 + np.polyval(b, s) / np.polyval(a, s) * np.exp(-1j * w * L)) if b.size else 0.0
+
+    delta = 0.0
+    for w1, w2 in zip(edges[:-1], edges[1:]):
+        mid = np.sqrt(w1 * w2) if np.isfinite(w2) else 2.0 * w1
+        s_mid = 1j * mid
+        b_dominates = bool(b.size) and abs(np.polyval(b, s_mid)) > abs(np.polyval(a, s_mid))
+        if b_dominates:
+            if np.isinf(w2):   # pragma: no cover - retarded type: |a| wins at high frequency
+                raise RuntimeError("|b(jw)| > |a(jw)| at high frequency for a retarded quasi-polynomial")
+            delta += _poly_arg_change(rb, w1, w2) - L * (w2 - w1) + factor_arg(w2, True) - factor_arg(w1, True)
+        else:
+            end = 0.0 if np.isinf(w2) else factor_arg(w2, False)
+            delta += _poly_arg_change(ra, w1, w2) + end - factor_arg(w1, False)
     nr = ((n - k) - 2 * delta / np.pi) / 2
     return int(round(nr))
 
@@ -551,7 +622,7 @@ class FSPDesign:
         def Q(s):
             return np.polyval(a, s) + np.polyval(b, s) * np.exp(-L * s)
 
-        count = _rhp_zero_count(Q, a, b, scale=1.0 / self.T0)
+        count = _rhp_zero_count(Q, a, b, scale=1.0 / self.T0, delay=L)
         if m.kind == "unstable":
             p = 1.0 / m.T
             if abs(Q(p)) <= 1e-8 * (abs(np.polyval(a, p)) + abs(np.polyval(b, p)) * np.exp(-L * p)):
