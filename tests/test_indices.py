@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import deadtime as dt
+from deadtime.indices import nyquist_stable_batch
 
 
 # ------------------------------------------------------------------ margins
@@ -357,3 +358,110 @@ def test_margins_of_a_zero_controller(plant, stable):
     m = dt.margins(0.0, plant)                     # no feedback: the closed loop is the plant
     assert m.stable is stable and m.Ms == 1.0 and m.crossovers == [] and np.isinf(m.GM)
     assert m.DM == (np.inf if stable else 0.0)
+
+
+# ------------------------------------------------------- batch Nyquist count
+def test_nyquist_stable_batch_against_margins_and_closed_form():
+    """PI control of FOPDT and IPDT plants: the batch count equals margins' verdict and the Padé closed loop."""
+    rng = np.random.default_rng(16)
+    cases = []
+    for _ in range(12):
+        Kp, Ti, tau, L = rng.uniform(0.2, 3.0), rng.uniform(0.3, 4.0), rng.uniform(0.3, 3.0), rng.uniform(0.1, 2.0)
+        plant = dt.fopdt(1.0, tau, L) if rng.random() < 0.5 else dt.ipdt(1.0, L)
+        cases.append((control.tf([Kp * Ti, Kp], [Ti, 0.0]), plant))
+    grids = [dt.indices._default_grid(C, P) for C, P in cases]
+    funcs = [dt.indices._loop_function(C, P) for C, P in cases]
+    n_int = [1 + int(P.den[-1] == 0) for _, P in cases]
+    codes = nyquist_stable_batch(lambda k, w: funcs[int(k.flat[0])](w), grids, n_int, 0)
+    assert codes.dtype == np.int8 and codes.shape == (12,)
+    for code, (C, P) in zip(codes, cases):
+        assert code == {True: 1, False: 0, None: -1}[dt.margins(C, P).stable]
+        pn, pd = control.pade(P.delay, 10)
+        loop = C * control.tf(P.num, P.den) * control.tf(pn, pd)
+        poles = control.poles(control.feedback(loop, 1))
+        assert code == int(np.all(poles.real < 0))
+    assert {0, 1} <= set(codes.tolist())
+
+
+def test_nyquist_stable_batch_bad_input():
+    w = np.logspace(-2, 2, 50)
+    loop = lambda k, w: 0.5 * np.exp(-1j * w) / (1j * w)  # noqa: E731
+    with pytest.raises(ValueError, match="grids"):
+        nyquist_stable_batch(loop, [w[:1]])
+    with pytest.raises(ValueError, match="grids"):
+        nyquist_stable_batch(loop, [np.r_[0.0, w]])
+    with pytest.raises(ValueError, match="one per grid"):
+        nyquist_stable_batch(loop, [w, w], integrators=[1, 1, 1])
+    with pytest.raises(ValueError, match=">= 0"):
+        nyquist_stable_batch(loop, [w], open_loop_unstable=-1)
+    # a refinement that cannot converge within max_points is undetermined, not a verdict
+    coarse = np.logspace(-2, 2, 10)
+    assert nyquist_stable_batch(loop, [coarse], integrators=1).tolist() == [1]
+    assert nyquist_stable_batch(loop, [coarse], integrators=1, max_points=80).tolist() == [-1]
+
+
+# ------------------------------------- FSP of an unstable FOPDT with a long delay
+@pytest.mark.parametrize("ratio, n_per_delay", [(4.0, 50), (6.0, 50)])
+def test_fsp_of_an_unstable_process_with_a_long_dead_time_is_stable(ratio, n_per_delay):
+    """L/tau = 4 and 6, T0 = L: margins used to say unstable (C_eq has hundreds of unstable poles).
+
+    Independent checks: the sampled FSP's exact characteristic polynomial, and a long simulation of it
+    (reference step, then a load step) that stays bounded and settles on the reference.
+    """
+    plant = dt.ufopdt(1.0, 1.0, ratio)
+    d = dt.fsp_tuning(plant, ratio)
+    m = dt.margins(d, plant)
+    assert m.stable is True and 0 < m.DM < 0.01 * ratio
+    Ts = ratio / n_per_delay
+    ctrl = d.controller(Ts)
+    assert dt.margins(ctrl, plant, exact_dm=False).stable is True
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = dt.simulate(plant, ctrl, 200 * ratio, r=dt.step(1.0, at=0.0), q=dt.step(-0.2, at=50 * ratio))
+    assert np.all(np.isfinite(res.y)) and np.max(np.abs(res.y)) < 1e3
+    assert abs(res.y[res.t < 50 * ratio][-1] - 1.0) < 1e-6
+    assert np.max(np.abs(res.y[res.t > 160 * ratio] - 1.0)) < 1e-4
+
+
+def test_fsp_with_billions_of_unstable_controller_poles_is_left_undetermined():
+    """L/tau = 20: |L| stays near 1 up to w L ~ 1e10; margins no longer raises, and says it cannot tell."""
+    plant = dt.ufopdt(1.0, 1.0, 20.0)
+    d = dt.fsp_tuning(plant, 20.0)
+    with pytest.warns(RuntimeWarning, match="too many turns"):
+        m = dt.margins(d, plant)
+    assert m.stable is None
+    assert 0 < m.DM < 1e-8 and len(m.crossovers) > 1000
+
+
+# ---------------------------------------------------- dense crossovers, w L > 300
+def _dense_crossovers(C, plant, step=0.004):
+    """Every gain crossover by brute force: sign changes of log|L| on a linear grid of ``step`` rad of w L."""
+    L = plant.delay
+    wl = np.logspace(-2, 7, 9001) / L
+    top = 1.5 * wl[np.flatnonzero(np.abs(dt.loop_response(C, plant, wl)) >= 1)[-1]]
+    w = np.concatenate([np.logspace(-7, -2, 3000)[:-1] / L, np.arange(0.01, top * L, step) / L])
+    Lw = dt.loop_response(C, plant, w)
+    lm = np.log(np.abs(Lw))
+    i = np.flatnonzero(np.sign(lm[:-1]) != np.sign(lm[1:]))
+    wc = 0.5 * (w[i] + w[i + 1])
+    pm = (np.degrees(np.angle(Lw[i])) + 360.0) % 360.0 - 180.0
+    return wc, np.radians(pm % 360.0) / wc
+
+
+@pytest.mark.parametrize("ratio, t0", [(5.0, 1.0), (6.0, 1.0), (5.018276804993071, 4.652009031636505)])
+def test_default_grid_finds_every_dense_crossover(ratio, t0):
+    """The unstable class's FSP at L/tau ~ 5-6: hundreds of crossovers up to w L of several thousand.
+
+    At L/tau = 5, T0/L = 1 the old default grid found 275 of 681 crossovers (DM 0.00468 s, where the
+    loop was also reported unstable); the last point is a corner of the default unstable map.
+    """
+    plant = dt.ufopdt(1.0, 1.0, ratio)
+    d = dt.fsp_tuning(plant, t0 * ratio)
+    m = dt.margins(d, plant)
+    wc, dms = _dense_crossovers(d, plant)
+    assert len(m.crossovers) == wc.size
+    found = np.array([c[0] for c in m.crossovers])
+    np.testing.assert_allclose(found, wc, atol=0.004 / ratio)
+    assert wc.max() * ratio > 300
+    assert m.DM == pytest.approx(dms.min(), rel=1e-4)
+    assert m.stable is True

@@ -55,7 +55,7 @@ def _each_design(m):
 
 
 def _ill_conditioned(kind, x, controller):
-    """The unstable class's FSP beyond L/tau = 2: beta ~ tau e^{L/tau}, where margins' Nyquist count breaks down."""
+    """The unstable class's FSP beyond L/tau = 2: beta ~ tau e^{L/tau}; the batch's log grid under-resolves its crossovers."""
     return kind == "unstable" and controller == "fsp" and x > 2.0
 
 
@@ -70,17 +70,19 @@ def test_margins_equal_the_one_at_a_time_margins(sampled, kind):
         if design is None:
             assert np.isnan(m.DM[c][i, j])
             continue
-        try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")      # margins warns where it cannot resolve every crossover
             ref = dt.margins(design, pt["plant"])
-        except RuntimeError:             # margins cannot count C_eq's unstable poles (L/tau ~ 20)
-            assert _ill_conditioned(kind, m.x[i], c)
-            continue
         assert m.Ms[c][i, j] == pytest.approx(ref.Ms, rel=REL)
-        assert m.n_crossovers[c][i, j] == len(ref.crossovers)
         if _ill_conditioned(kind, m.x[i], c):
-            # margins says unstable or undetermined; the nominal FSP is stable by construction
-            assert m.stable[c][i, j] == 1 and ref.stable is not True
+            # margins' default grid follows |L| ~ 1 over every turn of the dead time; the batch's log grid
+            # (400 a decade) finds only some of the crossovers, so its DM is an upper bound. The nominal FSP
+            # is stable by construction; margins agrees, or cannot tell (L/tau beyond about 8).
+            assert m.n_crossovers[c][i, j] <= len(ref.crossovers)
+            assert m.stable[c][i, j] == 1 and ref.stable is not False
+            assert m.DM[c][i, j] >= ref.DM * (1 - REL)
             continue
+        assert m.n_crossovers[c][i, j] == len(ref.crossovers)
         assert m.stable[c][i, j] == {True: 1, False: 0, None: -1}[ref.stable]
         if np.isfinite(ref.DM) and ref.DM > 0:
             assert m.DM[c][i, j] == pytest.approx(ref.DM, rel=REL)
@@ -91,11 +93,15 @@ def test_margins_equal_the_one_at_a_time_margins(sampled, kind):
     assert checked >= 6
 
 
-def test_fsp_of_an_unstable_process_is_stable_where_margins_says_not():
-    """L/tau = 5: margins' count on C_eq says unstable; the sampled FSP's exact characteristic polynomial is stable."""
+def test_fsp_of_an_unstable_process_is_stable_for_margins_too():
+    """L/tau = 5: margins' count on C_eq (340 unstable poles) says stable, as the sampled FSP's exact polynomial does."""
     m = maps.process_map("unstable", x=[5.0], t0=[1.0], cache=False, progress=False)
     pt = m.point(0, 0)
-    assert dt.margins(pt["fsp"], pt["plant"]).stable is False       # the library's continuous count
+    ref = dt.margins(pt["fsp"], pt["plant"])
+    assert ref.stable is True and pt["fsp"].unstable_pole_count() == 340
+    # all 681 crossovers (the batch's grid finds 275); the smallest PM/wc is among those both find
+    assert len(ref.crossovers) == 681 and m.n_crossovers["fsp"][0, 0] == 275
+    assert m.DM["fsp"][0, 0] == pytest.approx(ref.DM, rel=REL)
     assert dt.margins(pt["fsp"].controller(pt["Ts"]), pt["plant"], exact_dm=False).stable is True
     assert m.stable["fsp"][0, 0] == 1 and 0 < m.DM["fsp"][0, 0] < 0.01 * 5.0
     assert np.isfinite(m.J["fsp"][0, 0]) and m.settled["fsp"][0, 0]

@@ -4,6 +4,8 @@
 - :func:`margins`: maximum sensitivity Ms (eq. 2.78), phase margin, gain
   crossover and the delay margin DM = PM/wc (eq. 2.77), taken as the
   minimum over *all* gain crossovers, for loops with an exact dead time.
+- :func:`nyquist_stable_batch`: the Nyquist count that :func:`margins` makes
+  for stability, for many loops at once (the batch maps use it).
 - :func:`robustness_index`: RI(w) = |1 + C P_n| / |C P_n| (eq. 2.76), and
   :func:`uncertainty_bound`, the multiplicative error bound it is compared
   with, built from gain, time-constant and dead-time errors.
@@ -32,11 +34,14 @@ from .plants import DelayedTF, as_delayed_tf
 from .polynomials import count_zeros_in_unit_disc, evaluate_z, tf_to_z
 from .validation import ParameterTypeError, check_integer, check_nonnegative, check_real, is_real
 
+_NYQUIST_MAX_POINTS = 2_000_000   # frequencies one Nyquist count (or one crossover search) may use
+
 __all__ = [
     "performance_index",
     "Margins",
     "margins",
     "loop_response",
+    "nyquist_stable_batch",
     "robustness_index",
     "uncertainty_bound",
     "plot_robustness",
@@ -276,6 +281,89 @@ def _default_grid(controller, plant, points_per_decade=400):
     return np.logspace(np.log10(lo), np.log10(hi), n)
 
 
+def _bisect_log_roots(f, lo, hi, iters=60):
+    """Roots of ``f`` (vectorised) bracketed by ``[lo, hi]``, by bisection in log frequency."""
+    a, b = np.log(lo), np.log(hi)
+    fa = f(np.exp(a))
+    for _ in range(iters):
+        m = 0.5 * (a + b)
+        fm = f(np.exp(m))
+        left = np.sign(fm) == np.sign(fa)
+        a, fa, b = np.where(left, m, a), np.where(left, fm, fa), np.where(left, b, m)
+    return np.exp(0.5 * (a + b))
+
+
+def _crossover_grid(Lfun, grid, Lw, dt, delay, points_per_decade=400, max_points=_NYQUIST_MAX_POINTS):
+    """The default grid made fine enough to find every gain crossover: ``(grid, L on it, complete)``.
+
+    Three steps. (1) A continuous loop whose gain reaches 1 in the last
+    decade of the grid or beyond it (sampled up to 1e8 times further) gets
+    the grid extended, at the same density, to ten times the last sampled
+    frequency where ``|L| >= 1/4`` (up to three times), provided ``|L| < 1``
+    at the far end of that window (a loop whose gain never falls below 1 is
+    of neutral type and unstable anyway). (2) Where ``|L| >= 1/4``, steps
+    are cut so that the plant's dead time ``delay`` turns by at most 0.2 rad
+    per step: a log grid steps over whole turns of ``e^{-jw delay}`` at high
+    frequency, and a turn that is stepped over is invisible to both the
+    crossover search and the Nyquist count (it aliases to a small step). An
+    FSP of an unstable process with a long dead time keeps ``|L|`` close to 1
+    over hundreds of such turns. (3) Where ``|L|`` is within a factor 4 of 1
+    and a step still turns ``L`` or ``1 + L`` by more than 0.3 rad, the step
+    is cut into parts of about 0.15 rad (at most 17), up to eight times, so
+    that pairs of nearby crossovers are not stepped over. ``complete`` is False, with a :class:`RuntimeWarning`,
+    when that would need more than ``max_points`` frequencies: crossovers may
+    then be missing (the delay margin is an upper bound) and the Nyquist
+    count cannot be trusted.
+    """
+    import warnings
+
+    if not dt:
+        for _ in range(3):
+            far = np.logspace(0.0, 8.0, 81)[1:] * grid[-1]
+            mag = np.abs(Lfun(far))
+            if mag[-1] >= 1.0 or not (np.any(mag >= 1.0) or np.any(np.abs(Lw[grid >= 0.1 * grid[-1]]) >= 1.0)):
+                break
+            quarter = np.flatnonzero(mag >= 0.25)
+            top = (far[quarter[-1]] if quarter.size else grid[-1]) * 10.0
+            n = int(np.ceil(np.log10(top / grid[-1]) * points_per_decade)) + 1
+            extra = np.logspace(np.log10(grid[-1]), np.log10(top), n)[1:]
+            grid = np.concatenate([grid, extra])
+            Lw = np.concatenate([Lw, Lfun(extra)])
+    complete = True
+    if delay > 0:
+        big = np.maximum(np.abs(Lw[:-1]), np.abs(Lw[1:])) >= 0.25
+        cuts = np.where(big, np.ceil(np.diff(grid) * delay / 0.2), 1.0)
+        need = float(np.sum(cuts - 1.0))
+        if grid.size + need > max_points:
+            complete = False
+        elif need:
+            idx = np.flatnonzero(cuts > 1)
+            extra = _interior_points(grid, idx, cuts[idx].astype(int))
+            order = np.argsort(np.concatenate([grid, extra]), kind="stable")
+            grid = np.concatenate([grid, extra])[order]
+            Lw = np.concatenate([Lw, Lfun(extra)])[order]
+    if complete:
+        near = np.log(4.0)
+
+        def turns(v):
+            return np.maximum(np.abs(np.angle(v[1:] / v[:-1])), np.abs(np.angle((1.0 + v[1:]) / (1.0 + v[:-1]))))
+
+        def steps_over_crossovers(w, v):
+            lm = np.abs(np.log(np.abs(v)))
+            return (np.minimum(lm[:-1], lm[1:]) < near) & (turns(v) > 0.3)
+
+        def parts(w, v, idx):
+            return np.minimum(np.ceil(turns(v)[idx] / 0.15), 17).astype(int) + 1
+
+        grid, Lw, complete = _refine(Lfun, grid, Lw, steps_over_crossovers, max_points, parts_of=parts)
+    if not complete:
+        warnings.warn(f"|L| stays close to 1 over too many turns of the dead time (up to w = {grid[-1]:.3g} rad/s) "
+                      f"to resolve every gain crossover with {max_points} frequencies: some may be missing (the "
+                      "delay margin is then an upper bound), and stability is left undetermined", RuntimeWarning,
+                      stacklevel=4)
+    return grid, Lw, complete
+
+
 @dataclass
 class Margins:
     """The robustness measures of one loop, as computed by :func:`margins`.
@@ -372,7 +460,9 @@ def margins(controller, plant, w=None, *, exact_dm=True):
         covering the loop's dynamics (and up to the Nyquist frequency
         ``pi/Ts`` for a discrete controller) by default. Extrema and
         crossovers are refined between grid points, so a coarse grid is
-        enough as long as it does not miss a crossover.
+        enough as long as it does not miss a crossover. The default grid
+        is made to find every crossover (see Notes); a grid you give is
+        used as it is.
     exact_dm : bool, optional
         For a discrete controller, refine the delay margin on the exactly
         re-sampled loop (default True; see Notes). Ignored for a continuous
@@ -418,7 +508,19 @@ def margins(controller, plant, w=None, *, exact_dm=True):
     with infinitely many roots in the closed right half-plane. The count is
     closed at the top of the grid only if ``|L| < 1`` beyond it; otherwise
     ``stable`` is None. A zero controller gives the plant's own stability
-    (no crossovers, ``Ms = 1``).
+    (no crossovers, ``Ms = 1``). The count is the one of
+    :func:`nyquist_stable_batch`.
+
+    With a dead time, ``|L|`` can stay close to 1 over hundreds of turns of
+    ``e^{-jwL}`` (the FSP of an unstable process with ``L`` several times its
+    time constant: its ``C_eq`` then has hundreds of unstable poles), and a
+    log grid steps over whole turns. So the default grid is extended until
+    ``|L| < 1`` for good, cut where ``|L| >= 1/4`` so that the dead time
+    turns by at most 0.2 rad a step, and refined where ``|L|`` is near 1 and
+    ``L`` or ``1 + L`` still turns fast. When that would take more than
+    2,000,000 frequencies (that FSP beyond ``L/tau`` of about 8) a
+    :class:`RuntimeWarning` says so: some crossovers may be missing (``DM``
+    is then an upper bound) and ``stable`` is None.
 
     Examples
     --------
@@ -462,6 +564,10 @@ def _margins(controller, plant, w, exact_dm, dm_only):
     if not np.all(np.isfinite(Lw)):
         raise ValueError("the loop response is not finite on the frequency grid (a pole on the jw axis?)")
     P = as_delayed_tf(plant)
+    complete = True
+    neutral = _neutral_loop_stable(Lfun, grid) if not dt and P.delay > 0 else None
+    if w is None and np.any(Lw) and neutral is None:
+        grid, Lw, complete = _crossover_grid(Lfun, grid, Lw, dt, P.delay)
     if not np.any(Lw):
         # no feedback at all (C = 0): the closed loop is the plant; nothing crosses, nothing is at risk
         stable = bool(np.all(P.poles().real < 0)) and c_unstable == 0
@@ -482,12 +588,21 @@ def _margins(controller, plant, w, exact_dm, dm_only):
     # Gain crossovers: sign changes of log|L|.
     logmag = np.log(np.abs(Lw))
     crossovers = []
-    for j in np.flatnonzero(np.sign(logmag[:-1]) != np.sign(logmag[1:])):
-        if logmag[j] == 0.0:
+    brackets = np.flatnonzero(np.sign(logmag[:-1]) != np.sign(logmag[1:]))
+    if brackets.size > 64:
+        # many crossovers (|L| hovering around 1): refine them all at once
+        roots = _bisect_log_roots(lambda ww: np.log(np.abs(Lfun(ww))), grid[brackets], grid[brackets + 1])
+        roots = np.where(logmag[brackets] == 0.0, grid[brackets], roots)
+        phases = np.degrees(np.angle(Lfun(roots)))
+    for i, j in enumerate(brackets):
+        if brackets.size > 64:
+            wc, phase = roots[i], phases[i]
+        elif logmag[j] == 0.0:
             wc = grid[j]
         else:
             wc = brentq(lambda ww: np.log(abs(Lfun(np.array([ww]))[0])), grid[j], grid[j + 1], xtol=1e-14, rtol=1e-12)
-        phase = np.degrees(np.angle(Lfun(np.array([wc]))[0]))
+        if brackets.size <= 64:
+            phase = np.degrees(np.angle(Lfun(np.array([wc]))[0]))
         pm = (phase + 360.0) % 360.0 - 180.0  # 180 + phase, wrapped to [-180, 180)
         if pm == -180.0:
             pm = 180.0
@@ -518,9 +633,9 @@ def _margins(controller, plant, w, exact_dm, dm_only):
             GM, wpc = 1.0 / abs(Lp), float(wp)
     open_loop_unstable = int(np.sum(P.poles().real > 1e-9)) + c_unstable
     stable = _sampled_loop_stable(controller, P, dt) if dt else None
-    if stable is None and not dt and P.delay > 0:
-        stable = _neutral_loop_stable(Lfun, grid)
     if stable is None:
+        stable = neutral
+    if stable is None and complete:
         stable = _nyquist_stable(Lfun, grid, dt, open_loop_unstable)
     if stable is False:
         DM = 0.0
@@ -606,38 +721,54 @@ def _neutral_loop_stable(Lfun, grid):
     return None
 
 
-def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
-    """Closed-loop stability of ``1/(1 + L)`` by the Nyquist criterion, counted numerically.
 
-    The winding of ``1 + L`` is summed along ``w`` from the low end of the
-    grid to infinity (or to the Nyquist frequency), refining the grid until
-    no step turns the phase by more than 0.3 rad; the mirror half doubles it;
-    the small detour around the ``n`` integrators of the loop (their number
-    read from the low-frequency slope of ``|L|``) adds ``-n pi``. Then
-    ``Z = P + N`` closed-loop poles are unstable, with ``P`` the open-loop
-    ones. Returns None when the count is not conclusive.
+
+def _interior_points(w, idx, parts):
+    """The points that cut each interval ``[w[i], w[i+1]]``, ``i`` in ``idx``, into ``parts`` equal steps."""
+    parts = np.broadcast_to(np.asarray(parts, dtype=int), idx.shape)
+    rep = np.repeat(idx, parts - 1)
+    kk = np.repeat(parts, parts - 1)
+    j = np.arange(rep.size) - np.repeat(np.cumsum(parts - 1) - (parts - 1), parts - 1) + 1
+    return w[rep] + (w[rep + 1] - w[rep]) * (j / kk)
+
+
+def _refine(Lfun, w, Lw, bad_of, max_points, rounds=8, parts_of=None):
+    """Subdivide the intervals ``bad_of(w, Lw)`` flags, up to ``rounds`` times.
+
+    Each flagged interval is cut into 17 equal parts, or into ``parts_of(w, Lw, idx)`` parts
+    (at least 2) if given. Only the new frequencies are evaluated. Returns ``(w, Lw, ok)``;
+    ``ok`` is False when the intervals were still flagged after the last round or would need
+    more than ``max_points`` frequencies in all (``w`` and ``Lw`` are then those of the last
+    complete round).
     """
-    w = grid.copy()
-    lo = w[0]
-    # integrators: slope of log|L| over one decade at the low end
-    Llo = np.abs(Lfun(np.array([lo * 1e-3, lo * 1e-2])))
-    n_int = int(np.round(-np.log10(Llo[1] / Llo[0])))
-    n_int = max(n_int, 0)
-    if n_int:
-        w = np.concatenate([np.logspace(np.log10(lo) - 3, np.log10(lo), 61)[:-1], w])
-    vals = 1.0 + Lfun(w)
-    for _ in range(8):
-        step = np.angle(vals[1:] / vals[:-1])
-        bad = np.flatnonzero(np.abs(step) > 0.3)
+    for _ in range(rounds):
+        bad = np.flatnonzero(bad_of(w, Lw))
         if bad.size == 0:
-            break
-        if w.size + 16 * bad.size > 400_000:
-            return None
-        extra = np.concatenate([np.linspace(w[i], w[i + 1], 18)[1:-1] for i in bad])
-        w = np.sort(np.concatenate([w, extra]))
-        vals = 1.0 + Lfun(w)
-    else:
-        return None
+            return w, Lw, True
+        parts = np.full(bad.shape, 17) if parts_of is None else np.maximum(parts_of(w, Lw, bad), 2)
+        if w.size + int(np.sum(parts - 1)) > max_points:
+            return w, Lw, False
+        extra = _interior_points(w, bad, parts)
+        w = np.concatenate([w, extra])
+        Lw = np.concatenate([Lw, Lfun(extra)])
+        order = np.argsort(w, kind="stable")
+        w, Lw = w[order], Lw[order]
+    return w, Lw, not np.any(bad_of(w, Lw))
+
+
+def _nyquist_code(Lfun, w, n_int, open_loop_unstable, dt, max_points):
+    """The Nyquist count of one loop on its grid ``w``: 1 stable, 0 unstable, -1 undetermined."""
+    w = np.asarray(w, dtype=float)
+    if n_int:
+        w = np.concatenate([np.logspace(np.log10(w[0]) - 3, np.log10(w[0]), 61)[:-1], w])
+    vals = 1.0 + Lfun(w)
+
+    def turns_too_far(w, v):
+        return np.abs(np.angle(v[1:] / v[:-1])) > 0.3
+
+    w, vals, ok = _refine(lambda x: 1.0 + Lfun(x), w, vals, turns_too_far, max_points)
+    if not ok:
+        return -1
     delta = float(np.sum(np.angle(vals[1:] / vals[:-1])))
     if not dt:
         # Close the contour: if |L| < 1 from the top of the grid on (sampled up to 1e5 times further),
@@ -646,14 +777,129 @@ def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
         # 1 + L(j w_top) back to 1.
         beyond = np.abs(Lfun(np.logspace(0.0, 5.0, 26) * w[-1]))
         if np.max(beyond) >= 1.0:
-            return None
+            return -1
         delta += -np.angle(vals[-1])
     total = 2.0 * delta - n_int * np.pi
     Z = open_loop_unstable - total / (2.0 * np.pi)
     Zr = round(Z)
     if abs(Z - Zr) > 0.25:
-        return None
-    return Zr == 0
+        return -1
+    return int(Zr == 0)
+
+
+def nyquist_stable_batch(loop, grids, integrators=0, open_loop_unstable=0, *, dt=0.0,
+                         max_points=_NYQUIST_MAX_POINTS):
+    """Closed-loop stability of several loops ``1/(1 + L_k)`` by the Nyquist criterion, counted numerically.
+
+    This is the count :func:`margins` makes (``Margins.stable``), written once
+    for many loops so that batch code (:mod:`deadtime.maps`) gets the same
+    answers. For each loop the winding of ``1 + L`` is summed along ``w``
+    from the low end of its grid to infinity (or, for a sampled loop, to the
+    end of the grid at the Nyquist frequency), refining the grid until no
+    step turns ``1 + L`` by more than 0.3 rad; the mirror half doubles it;
+    the small detour around the ``n`` integrators of the loop adds ``-n pi``
+    (and the grid is extended three decades down for them). Then
+    ``Z = P - N`` closed-loop poles are unstable (``P`` the open-loop ones,
+    ``N`` the counter-clockwise encirclements of ``-1``). A continuous
+    loop's contour is closed above its grid only if ``|L| < 1`` there
+    (sampled up to 1e5 times further).
+
+    Parameters
+    ----------
+    loop : callable
+        ``loop(k, w)`` returns ``L(jw)`` (complex) of loop ``k`` at the
+        frequencies ``w`` (rad/s); ``k`` is an integer array of the shape of
+        ``w`` (all its entries equal), so a vectorised batch of loops can be
+        indexed by it.
+    grids : sequence of array_like
+        One increasing grid of positive frequencies (rad/s) per loop, at
+        least 2 points each, starting below the loop's dynamics and ending
+        where ``|L| < 1`` for good (continuous) or at the Nyquist frequency
+        (sampled).
+    integrators : int or array_like of int, optional
+        Number of integrators of each loop (poles at ``s = 0``, or ``z = 1``),
+        ``>= 0`` (default 0); one value for all loops or one per loop.
+    open_loop_unstable : int or array_like of int, optional
+        Number of open-loop poles of each loop in the open right half-plane
+        (outside the unit circle), ``>= 0`` (default 0).
+    dt : float, optional
+        Sampling period (seconds) of sampled loops, whose grids end at
+        ``pi/dt``; 0 (default) for continuous loops.
+    max_points : int, optional
+        Largest number of frequencies one loop's count may use (default
+        2,000,000); a loop that needs more is reported undetermined.
+
+    Returns
+    -------
+    numpy.ndarray of numpy.int8
+        One code per loop: 1 stable, 0 unstable, -1 undetermined (the
+        refinement did not converge within ``max_points``, ``|L| >= 1``
+        above the grid, or the count is not close to an integer).
+
+    Raises
+    ------
+    ValueError
+        If a grid has fewer than 2 points or a non-positive frequency, a
+        count is negative, or the numbers of grids and counts differ.
+
+    Examples
+    --------
+    ``K e^{-s}/s`` is stable for ``K < pi/2`` (the phase reaches -180 deg
+    at ``w = pi/2`` rad/s, where ``|L| = K/w``):
+
+    >>> import numpy as np
+    >>> K = np.array([0.5, 1.5, 1.6, 3.0])
+    >>> def loop(k, w):
+    ...     return K[k] * np.exp(-1j * w) / (1j * w)
+    >>> w = np.logspace(-3, 3, 2401)
+    >>> nyquist_stable_batch(loop, [w] * 4, integrators=1).tolist()
+    [1, 1, 0, 0]
+
+    The unstable plant ``e^{-0.5 s}/(s - 1)`` under the gain ``K`` (one
+    open-loop pole in the right half-plane) is stable for
+    ``1 < K < sqrt(1 + w180^2) = 2.537``, ``w180 = 2.331`` rad/s the root of
+    ``arctan(w) = 0.5 w`` where the phase is -180 deg:
+
+    >>> G = lambda w: np.exp(-0.5j * w) / (1j * w - 1.0)
+    >>> K2 = np.array([0.9, 1.5, 2.5, 2.6])
+    >>> nyquist_stable_batch(lambda k, w: K2[k] * G(w), [w] * 4, open_loop_unstable=1).tolist()
+    [0, 1, 1, 0]
+    """
+    grids = [np.asarray(g, dtype=float) for g in grids]
+    m = len(grids)
+    n_int = np.broadcast_to(np.asarray(integrators, dtype=int), (m,)) if np.ndim(integrators) == 0 else \
+        np.asarray(integrators, dtype=int)
+    p_ol = np.broadcast_to(np.asarray(open_loop_unstable, dtype=int), (m,)) if np.ndim(open_loop_unstable) == 0 \
+        else np.asarray(open_loop_unstable, dtype=int)
+    if n_int.shape != (m,) or p_ol.shape != (m,):
+        raise ValueError("integrators and open_loop_unstable must be one count or one per grid")
+    if np.any(n_int < 0) or np.any(p_ol < 0):
+        raise ValueError("integrators and open_loop_unstable must be >= 0")
+    check_integer("max_points", max_points, low=2)
+    dt = check_nonnegative("dt (sampling period)", dt)
+    out = np.full(m, -1, dtype=np.int8)
+    for k, g in enumerate(grids):
+        if g.ndim != 1 or g.size < 2 or np.any(g <= 0):
+            raise ValueError(f"grids[{k}] must be a 1-D array of at least 2 positive frequencies (rad/s)")
+        out[k] = _nyquist_code(lambda x, k=k: loop(np.full(np.shape(x), k), x), g, int(n_int[k]), int(p_ol[k]),
+                               dt, max_points)
+    return out
+
+
+def _integrator_count(Lfun, lo):
+    """The loop's integrators: slope of log|L| over one decade far below the grid."""
+    Llo = np.abs(Lfun(np.array([lo * 1e-3, lo * 1e-2])))
+    return max(int(np.round(-np.log10(Llo[1] / Llo[0]))), 0)
+
+
+def _nyquist_stable(Lfun, grid, dt, open_loop_unstable):
+    """Closed-loop stability of ``1/(1 + L)`` (see :func:`nyquist_stable_batch`): True, False or None.
+
+    The number of integrators is read from the low-frequency slope of ``|L|``.
+    """
+    code = nyquist_stable_batch(lambda k, w: Lfun(w), [grid], _integrator_count(Lfun, grid[0]),
+                                open_loop_unstable, dt=dt)[0]
+    return {1: True, 0: False, -1: None}[int(code)]
 
 
 # ------------------------------------------------------------------ RI, dP

@@ -26,9 +26,11 @@ evaluates, per design,
 How it is fast
 --------------
 The frequency responses of all the designs of one process are evaluated at
-once with numpy, each on the grid ``margins`` would choose for it (its default
-log grid, 400 points a decade over the plant's and the design's corners,
-padded into one array), so the same crossovers are found. Crossovers are the
+once with numpy, each on the log grid ``margins`` starts from (400 points a
+decade over the plant's and the design's corners, padded into one array). For
+every stable and integrating design this finds the crossovers ``margins``
+finds; ``margins`` then refines its grid further where the dead time turns
+fast near ``|L| = 1`` (see the unstable class below). Crossovers are the
 sign changes of ``log|L|``, refined by a vectorised bisection; the ``Ms`` peak
 by a vectorised golden section. Stability of the PID loop is the Nyquist count
 that ``margins`` makes (winding of ``1 + L``, integrators read from the loop's
@@ -71,21 +73,30 @@ What the flags say
 ------------------
 * ``valid`` False: the T0 rule gives no design there. The PID of eq. 2.18
   has ``Ti <= 0`` or ``kc K <= 0`` for slow tunings of stable processes (369
-  of the 1600 points of the default stable map: ``L/tau`` from 0.5, and
-  ``T0/L`` down to 0.57 at ``L/tau = 12.6``), and eq. 2.20 needs ``L < 2 tau``.
+  of the 1600 points of the default stable map, from ``L/tau = 0.5`` on): the
+  largest allowed ``T0/L`` falls to 0.37 at ``L/tau = 20`` (0.55 at 12.6),
+  except in a band around ``L = 2 tau`` (``L/tau`` from 1.95 to 2.84) where a
+  PID exists at every ``T0/L`` of the map (up to 5; at ``L = 2 tau`` exactly,
+  at every ``T0``). Eq. 2.20 needs ``L < 2 tau``.
 * ``J = inf``: the *sampled* loop is unstable (a continuous loop with
   ``Ms`` of 50 or more that sampling at ``Ts = L/20`` destabilises).
   ``settled`` False: a mode slower than 40,000 samples (J then covers the
   capped run only).
 * The unstable class beyond ``L/tau`` of about 3 is numerically hopeless for
   the FSP (``beta ~ tau e^{L/tau}``): ``DM < 0.01 L``, ``Ms`` in the hundreds or
-  more, and hundreds of gain crossovers up to ``w L`` of several thousand, which
-  a grid of 400 points a decade (``margins``' and so this one) under-resolves.
-  There ``margins`` also miscounts the stability of the nominal FSP (unstable
-  or undetermined; the batch reports it stable, as it is), and beyond
-  ``L/tau`` of about 15 (``beta > 1e7 tau``, ``J > 1e8``) the closed form and
-  ``simulate`` give J values that differ by up to ``4e-4`` relative: both lose
-  digits there.
+  more, and hundreds to thousands of gain crossovers up to ``w L`` of several
+  thousand. The batch's grid of 400 points a decade under-resolves them there:
+  its ``n_crossovers`` is a lower bound and its ``DM`` an upper bound (at
+  ``L/tau = 5``, ``T0 = L``: 275 of 681 crossovers, with the same DM, because
+  the smallest ``PM/wc`` is among those both find). ``margins`` follows every
+  turn of the dead time and finds them all, and says the nominal FSP is stable
+  up to ``L/tau`` of about 8; beyond, it would need more than two million
+  frequencies, so it warns and leaves stability undetermined. The batch reports
+  it stable, as it is by construction. Among the 2000 unstable-class designs
+  with ``L/tau <= 2``, 14 have 2 to 4 crossovers more in ``margins`` (DM within
+  ``2e-11``). Beyond ``L/tau`` of about 15 (``beta > 1e7 tau``, ``J > 1e8``) the
+  closed form and ``simulate`` give J values that differ by up to ``4e-4``
+  relative: both lose digits there.
 
 Maps are cached on disk (see :func:`default_cache_dir`; one ``.npz`` file per
 map), keyed by a hash of their inputs, the library version and the source of
@@ -110,7 +121,7 @@ from scipy.signal import lfilter
 
 from .discretize import c2d
 from .fsp import fsp_tuning
-from .indices import performance_index, uncertainty_bound
+from .indices import nyquist_stable_batch, performance_index, uncertainty_bound
 from .pid import pid_from_fsp
 from .plants import fopdt, ipdt, ufopdt
 from .smith import fsp_discrete_blocks
@@ -552,39 +563,6 @@ def _golden_max(fun, a, b, iters=60):
     return x, fun(x)
 
 
-def _nyquist_stable(loops, k, w, n_int, p_ol):
-    """margins' Nyquist count for one design (index k) on its grid w: 1 stable, 0 unstable, -1 undetermined.
-
-    As ``margins`` counts it: three decades below the grid for the loop's ``n_int`` integrators, the
-    grid refined until no step turns ``1 + L`` by more than 0.3 rad, the contour closed above the grid
-    if ``|L| < 1`` there, ``Z = P - N`` with ``P = p_ol`` open-loop unstable poles.
-    """
-    if n_int:
-        w = np.concatenate([np.logspace(np.log10(w[0]) - 3, np.log10(w[0]), 61)[:-1], w])
-    vals = 1.0 + loops(np.full(w.shape, k), w)
-    for _ in range(8):
-        step = np.angle(vals[1:] / vals[:-1])
-        bad = np.flatnonzero(np.abs(step) > 0.3)
-        if bad.size == 0:
-            break
-        if w.size + 16 * bad.size > 400_000:
-            return -1
-        extra = np.concatenate([np.linspace(w[i], w[i + 1], 18)[1:-1] for i in bad])
-        w = np.sort(np.concatenate([w, extra]))
-        vals = 1.0 + loops(np.full(w.shape, k), w)
-    else:
-        return -1
-    beyond = np.abs(loops(np.full(26, k), np.logspace(0.0, 5.0, 26) * w[-1]))
-    if np.max(beyond) >= 1.0:
-        return -1
-    delta = float(np.sum(np.angle(vals[1:] / vals[:-1]))) - np.angle(vals[-1])
-    Z = p_ol - (2.0 * delta - n_int * np.pi) / (2.0 * np.pi)
-    Zr = round(Z)
-    if abs(Z - Zr) > 0.25:
-        return -1
-    return int(Zr == 0)
-
-
 def ri_grid(L):
     """The frequencies (rad/s) on which :func:`process_map` tests ``R_I(w) > dP(w)``: ``w L`` from 1e-4 to 1e4.
 
@@ -685,7 +663,7 @@ def _frequency_row(kind, plant, controller, params, designs, errors):
     else:
         n_int = 2 if kind == "integrating" else 1
         p_ol = 1 if kind == "unstable" else 0
-        stable = np.array([_nyquist_stable(loops, k, np.unique(W[k]), n_int, p_ol) for k in range(m)], dtype=np.int8)
+        stable = nyquist_stable_batch(loops, [np.unique(W[k]) for k in range(m)], n_int, p_ol)
     DM = np.where(stable == 0, 0.0, DM)
 
     # R_I(w) = |1 + L|/|L| against dP(w)
