@@ -65,7 +65,7 @@ from .discretize import c2d
 from .gpc import DTCGPC, GPC, QPInfeasible
 from .limits import Limits
 from .mapping import ConstraintMapping
-from .maps import default_cache_dir
+from .maps import default_cache_dir, library_version, source_digest
 from .pid import pid_from_fsp
 from .pid_gpc import pid_from_gpc
 from .plants import ipdt
@@ -693,28 +693,6 @@ _SOURCES = ("comparison", "simulate", "pid", "pid_gpc", "gpc", "mapping", "csg",
             "smith", "fsp", "discretize", "plants", "signals", "indices", "polynomials", "validation")
 
 
-def _source_digest():
-    """A hash of the source of the modules a comparison depends on (editing them invalidates the cache)."""
-    import pathlib
-
-    here = pathlib.Path(__file__).resolve().parent
-    h = hashlib.sha256()
-    for name in _SOURCES:
-        path = here / f"{name}.py"
-        if path.exists():
-            h.update(path.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def _library_version():
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("deadtime")
-    except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-        return "unknown"
-
-
 def _axis(name, values, low, high, low_text=None):
     if isinstance(values, (int, float, np.integer, np.floating)):
         values = [values]
@@ -855,7 +833,7 @@ def constrained_comparison(tuning="fast", noise=DEFAULT_NOISE, tightness=DEFAULT
     seeds = _seeds(seeds)
     settings = {"tuning": tuning, "controllers": list(names), "noise": noise.tolist(), "tightness": tightness.tolist(),
                 "seeds": seeds.tolist(), "noise_is": "standard deviation", "J_scale": "per_sample",
-                "version": _library_version(), "source": _source_digest(), "format": _FORMAT}
+                "version": library_version(), "source": source_digest(_SOURCES), "format": _FORMAT}
     digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:20]
     settings["key"] = digest
     path = None

@@ -128,7 +128,7 @@ from .smith import fsp_discrete_blocks
 from .validation import ParameterTypeError, check_integer, check_positive, check_real
 
 __all__ = ["KINDS", "CasePoint", "THESIS_CASES", "ProcessMap", "process_map", "process_maps", "default_cache_dir",
-           "ri_grid"]
+           "ri_grid", "source_digest", "library_version"]
 
 KINDS = ("stable", "integrating", "unstable")
 CONTROLLERS = ("pid", "fsp")
@@ -232,20 +232,58 @@ def default_cache_dir():
     return base / "deadtime" / "maps"
 
 
-def _source_digest():
-    """A hash of the source of the modules a map depends on, so that editing them invalidates the cache."""
+_MAP_SOURCES = ("maps", "fsp", "pid", "smith", "indices", "discretize", "plants", "polynomials", "validation")
+
+
+def source_digest(modules=_MAP_SOURCES):
+    """A short hash of the source of some of the library's modules: part of a cache key.
+
+    Cached results (maps here, :mod:`deadtime.comparison`'s grids) store it, so
+    that editing any module they depend on makes the cache miss instead of
+    returning stale values.
+
+    Parameters
+    ----------
+    modules : sequence of str
+        Module names inside ``deadtime`` (``"maps"``, ``"gpc"``, ...); default
+        the modules a map depends on. A name without a file is skipped.
+
+    Returns
+    -------
+    str
+        16 hexadecimal digits (SHA-256 of the files, in the order given).
+
+    Examples
+    --------
+    >>> d = source_digest(("maps", "validation"))
+    >>> len(d), d == source_digest(("maps", "validation")), d == source_digest(("validation", "maps"))
+    (16, True, False)
+    """
     import pathlib
 
+    if isinstance(modules, str) or not all(isinstance(m, str) for m in modules):
+        raise ParameterTypeError(f"modules must be a sequence of module names; got {modules!r}")
     here = pathlib.Path(__file__).resolve().parent
     h = hashlib.sha256()
-    for name in ("maps", "fsp", "pid", "smith", "indices", "discretize", "plants", "polynomials", "validation"):
+    for name in modules:
         path = here / f"{name}.py"
         if path.exists():
             h.update(path.read_bytes())
     return h.hexdigest()[:16]
 
 
-def _library_version():
+def library_version():
+    """The installed version of ``deadtime`` (``"unknown"`` when it runs from a source tree): part of a cache key.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> isinstance(library_version(), str)
+    True
+    """
     from importlib.metadata import PackageNotFoundError, version
 
     try:
@@ -988,7 +1026,7 @@ def process_map(kind, *, x=None, t0=None, n=40, model_errors=(0.02, 0.10), sampl
         raise ValueError("fsp_beta='pade' is not possible for the unstable class (the FSP needs the exact beta)")
     settings = {"r_step": r_step, "q_step": q_step, "model_errors": list(errs), "samples_per_delay": spd,
                 "fsp_beta": fsp_beta, "t_r": 0.0, "J_scale": "per_sample", "K": 1.0,
-                "tau": None if kind == "integrating" else 1.0, "version": _library_version(), "source": _source_digest(), "format": _FORMAT}
+                "tau": None if kind == "integrating" else 1.0, "version": library_version(), "source": source_digest(), "format": _FORMAT}
     key = {"kind": kind, "x": x.tolist(), "t0": t0.tolist(), **settings}
     digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]
     settings["key"] = digest
