@@ -56,6 +56,7 @@ import hashlib
 import json
 import os
 import sys
+import uuid
 import warnings
 from dataclasses import dataclass, field
 
@@ -855,7 +856,8 @@ def constrained_comparison(tuning="fast", noise=DEFAULT_NOISE, tightness=DEFAULT
     out = ConstrainedComparison(tuning, names, noise, tightness, seeds, J, active, y_over, settings)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
+        # a name of its own per process: two builds (or test workers) may write the same map at once
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.npz")
         np.savez_compressed(tmp, settings=np.array(json.dumps(settings)), J=J, active=active, y_over=y_over)
         os.replace(tmp, path)
     return out

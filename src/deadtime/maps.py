@@ -112,6 +112,7 @@ import hashlib
 import json
 import os
 import sys
+import uuid
 import warnings
 from dataclasses import dataclass, field
 
@@ -1048,7 +1049,8 @@ def process_map(kind, *, x=None, t0=None, n=40, model_errors=(0.02, 0.10), sampl
     m = _compute(kind, x, t0, settings, bool(progress))
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
+        # a name of its own per process: two builds (or test workers) may write the same map at once
+        tmp = path.with_name(f"{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.npz")
         np.savez_compressed(tmp, settings=np.array(json.dumps(settings)), **_map_arrays(m))
         os.replace(tmp, path)
     return m
