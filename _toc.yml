@@ -22,6 +22,8 @@ parts:
   - caption: The control signal governor
     chapters:
       - file: book/csg/csg
+        sections:
+          - file: book/csg/beyond
   - caption: A tool for your own process
     chapters:
       - file: book/csps/csps
