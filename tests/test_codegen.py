@@ -215,6 +215,8 @@ def test_refuses_what_it_does_not_support():
         codegen.generate_c(d.controller(LIM), real="long double")
     with pytest.raises(ValueError, match="prefix"):
         codegen.generate_c(d.controller(LIM), prefix="9x")
+    with pytest.raises(ValueError, match="feedforward"):
+        codegen.generate_c(dt.pid_from_gpc(MOTOR, N=10, lam=0.0, Ts=0.02, disturbance="input").controller(LIM))
     with pytest.raises(ValueError, match="no harness"):
         codegen.compile_harness(codegen.generate_c(d.controller(LIM)), "unused")
 

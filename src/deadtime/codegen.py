@@ -218,8 +218,9 @@ def generate_c(controller, *, real="double", prefix="dt_", harness=False):
     TypeError
         If ``controller`` is not a :class:`deadtime.GPCPIDController`.
     ValueError
-        For the clipping governor, ``method="thesis"``, an unknown ``real``,
-        a prefix that is not a C identifier, or a coefficient a float cannot hold.
+        For the clipping governor, ``method="thesis"``, a controller with
+        feedforward (``measures_disturbance``), an unknown ``real``, a prefix
+        that is not a C identifier, or a coefficient a float cannot hold.
 
     Examples
     --------
@@ -252,6 +253,9 @@ def generate_c(controller, *, real="double", prefix="dt_", harness=False):
         raise ValueError("generate_c supports the governor of a GPC with Nu = 2 (a 2x2 H) only")
     if controller.csg.method != "exact":
         raise ValueError(f"generate_c supports the CSG method 'exact' only, got {controller.csg.method!r}")
+    if getattr(controller, "measures_disturbance", False):
+        raise ValueError("generate_c does not write the feedforward of a measured disturbance yet: design the "
+                         "controller without disturbance= (pid_from_gpc(..., disturbance=None))")
 
     d = controller.design
     csg = controller.csg

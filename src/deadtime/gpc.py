@@ -30,6 +30,14 @@ controller and reference filter and lets the designer choose the predictor
 filter ``F_r`` (eq. 3.33 is an example). With ``limits`` both solve the QP of
 eqs. 2.40-2.44 at every sample with a dense active-set solver (DAQP by
 default; quadprog and cvxpy for comparison).
+
+Feedforward (issue 17; the thesis lists it as future work, chapter 6): with
+``disturbance=`` the model gains a measured disturbance ``v``,
+``A y(k) = z^-d B u(k-1) + z^-dv Bv v(k-1)``, and the free response the term
+``Fv v_1`` of its increments measured up to this sample (the future ones
+taken as zero). The loop gives ``v(k)`` to :meth:`GPC.set_disturbance`
+before :meth:`GPC.compute`; both the unconstrained law (``l_v``) and the QP
+use the augmented free response.
 """
 
 from __future__ import annotations
@@ -103,6 +111,35 @@ def _weights(name, value, n, allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{name} must be finite and {bound}, got {value!r}")
     return arr
+
+
+def _disturbance_model(disturbance, model):
+    """The measured disturbance's path ``z^-dv Bv / A`` as a DiscreteModel on the plant's ``A`` (None: no model)."""
+    if disturbance is None:
+        return None
+    if isinstance(disturbance, str) and disturbance.strip() == "input":
+        return DiscreteModel(model.b, model.a, model.d, model.Ts)
+    if isinstance(disturbance, tuple) and len(disturbance) == 2 and not isinstance(disturbance[0], str):
+        bv, dv = disturbance
+        dv = check_integer("disturbance dead time d_v", dv, low=0, high=_MAX_HORIZON)
+        bv = np.atleast_1d(np.asarray(bv, dtype=float))
+        if bv.ndim != 1 or bv.size == 0 or not np.all(np.isfinite(bv)):
+            raise ValueError(f"disturbance numerator b_v must be a non-empty sequence of finite numbers, got {bv!r}")
+        if not np.any(bv):
+            raise ValueError("disturbance numerator b_v is zero: the disturbance would not reach the output")
+        return DiscreteModel(bv, model.a, dv, model.Ts)
+    try:
+        dm = as_discrete_model(disturbance, model.Ts)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"disturbance must be None, 'input', (b_v, d_v) or a model of the disturbance path "
+                         f"(DiscreteModel or continuous plant), got {disturbance!r}: {exc}") from exc
+    a = model.a
+    if dm.a.size != a.size or not np.allclose(dm.a, a, rtol=1e-9, atol=1e-12):
+        raise ValueError(
+            "disturbance: its model must share the plant model's denominator A(z^-1) (the CARIMA model "
+            f"A y = z^-d B u(k-1) + z^-dv Bv v(k-1)); got A_v = {np.round(dm.a, 6).tolist()} against "
+            f"A = {np.round(a, 6).tolist()}")
+    return DiscreteModel(dm.b, a, dm.d, model.Ts)
 
 
 def diophantine(a, j):
@@ -189,6 +226,23 @@ class GPC(DiscreteController):
         made for small QPs solved many times).
     Ts : float, optional
         Sampling period (taken from a discrete model).
+    disturbance : None, "input", (b_v, d_v) or a model, optional
+        A measured disturbance ``v`` and its path to the output, for
+        feedforward: the model becomes
+        ``A y(k) = z^-d B u(k-1) + z^-dv Bv v(k-1)`` (+ the CARIMA noise), as
+        in the GPC with measurable disturbances of Camacho & Bordons (2013) and
+        Normey-Rico & Camacho (2007). ``"input"`` is a load added to the
+        control at the plant input (``Bv = B``, ``dv = d``: how
+        :func:`deadtime.simulate`'s ``q`` enters); ``(b_v, d_v)`` gives the
+        coefficients of ``Bv(z^-1)`` and the dead time ``dv`` in samples; a
+        :class:`~deadtime.DiscreteModel` or a continuous path (sampled with a
+        ZOH at ``Ts``) must have the plant's ``A``. The loop gives the
+        measured ``v(k)`` to :meth:`set_disturbance` before each
+        :meth:`compute`; the increments already measured,
+        ``Δv(k), Δv(k-1), ...``, enter the free response through ``Fv`` and the
+        future ones are taken as zero (the disturbance is expected to stay
+        where it was last measured). Default None: no disturbance model, the
+        GPC of the thesis.
 
     Attributes
     ----------
@@ -202,6 +256,16 @@ class GPC(DiscreteController):
         Unconstrained gain: ``du = K (r - f)`` (eq. 2.38).
     l_y, l_u, v : ndarray
         Coefficients of the incremental law (eqs. 5.38-5.39).
+    disturbance_model : DiscreteModel or None
+        The disturbance path ``z^-dv Bv / A`` (None without ``disturbance``).
+    Fv : ndarray (N, dv + nbv + 1)
+        The disturbance's part of the free response, ``f = S y_1 + F u_1 + Fv v_1``
+        with ``v_1 = [Δv(k), ..., Δv(k-dv-nbv)]``; ``N x 0`` without a model.
+    l_v : ndarray
+        Feedforward coefficients of the law, ``Δu(k) = ... + l_v . v_1``
+        (``l_v = -k_1 Fv``, the first row of eq. 5.37 applied to ``Fv``).
+    disturbance : float
+        The measured disturbance last given to :meth:`set_disturbance`.
     infeasible : int
         Samples of the last run at which the hard-constrained QP had no
         solution. At such a sample the controller warns (:class:`QPInfeasible`,
@@ -268,9 +332,20 @@ class GPC(DiscreteController):
     >>> g = dt.GPC("exp(-s)/s", N=9, lam=5.0, Ts=0.1, limits=dt.Limits(du=(-0.1, 0.1)))
     >>> print(f"{g.compute(1.0, 0.0):.4f}", g.active_limit)
     0.1000 du_max
+
+    Feedforward of a load measured at the plant input: its step of 0.2
+    enters the free response as ``0.2 g_i`` before the output has moved, and
+    the first move answers it, ``-0.2 sum g_i^2/(sum g_i^2 + lambda)
+    = -0.2 * 2.85/7.85`` (without ``disturbance`` it would be 0 here):
+
+    >>> g = dt.GPC("exp(-s)/s", N=9, Nu=1, lam=5.0, Ts=0.1, disturbance="input")
+    >>> g.set_disturbance(0.2)
+    >>> print(f"{g.compute(0.0, 0.0):.4f} {-0.2 * 2.85 / 7.85:.4f}")
+    -0.0726 -0.0726
     """
 
-    def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, limits=None, soft_y=None, solver="daqp", Ts=None):
+    def __init__(self, model, N, Nu=1, lam=1.0, delta=1.0, *, limits=None, soft_y=None, solver="daqp", Ts=None,
+                 disturbance=None):
         model = as_discrete_model(model, Ts)
         super().__init__(model.Ts)
         self.model = model
@@ -286,6 +361,7 @@ class GPC(DiscreteController):
             raise ValueError(f"solver must be one of {_SOLVERS}, got {solver!r}")
         self.solver = solver
         self._design()
+        self._disturbance_design(disturbance)
         self.reset()
 
     # ------------------------------------------------------------ design
@@ -338,6 +414,7 @@ class GPC(DiscreteController):
                 break
             exact = True                       # off by more than rounding allows (bound near 1e-12): redo exactly
         self._exact = exact
+        self._exact_pred = pred if exact else None     # its 1/A~ also gives the disturbance matrix exactly
         if not residual <= allowed:
             warnings.warn(
                 f"GPC: the law's coefficients reach {np.max(np.abs(self.l_y)):.2g} and have lost their accuracy: "
@@ -404,8 +481,59 @@ class GPC(DiscreteController):
                     X[r, ny + p - 1] += b[mm]
         return X[ny:, :ny].copy(), X[ny:, ny:].copy()     # contiguous, as the products with them expect
 
+    def _disturbance_design(self, disturbance):
+        """The measured-disturbance model and its matrix ``Fv`` in the free response (``None``: no model).
+
+        ``A y(k) = z^-d B u(k-1) + z^-dv Bv v(k-1)``; ``Fv`` (``N x (dv + nbv + 1)``)
+        maps ``v_1 = [Δv(k), Δv(k-1), ..., Δv(k-dv-nbv)]`` to the predictions, with
+        the future increments ``Δv(k+j)``, ``j >= 1``, taken as zero.
+        """
+        m = self.model
+        pred = self.__dict__.pop("_exact_pred", None)     # needed only here: do not keep its big integers
+        self.disturbance_model = dm = _disturbance_model(disturbance, m)
+        if dm is None:
+            self.Fv = np.zeros((self.N, 0))
+            self.l_v = np.zeros(0)
+            return
+        cols = dm.d + dm.b.size
+        if self.N * cols > _MAX_ENTRIES:
+            raise ValueError(
+                f"disturbance: a dead time of {dm.d} samples on the disturbance path with N = {self.N} needs a "
+                f"free-response matrix of {self.N} x {cols}, more than the {8 * _MAX_ENTRIES / 2**20:.0f} MiB "
+                "allowed; sample more slowly")
+        if pred is not None:
+            self.Fv = pred.disturbance_matrix(dm.b, dm.d)
+        else:
+            self.Fv = self._disturbance_matrix(dm.b, dm.d)
+        if not np.isfinite(self.Fv).all():
+            raise ValueError(self._beyond_double())
+        self.l_v = -self.K[0] @ self.Fv
+
+    def _disturbance_matrix(self, bv, dv):
+        """Rows ``d+1 .. d+N`` of the prediction recursion driven by the disturbance increments alone.
+
+        ``y(k+i) = -sum_t a~_t y(k+i-t) + sum_m bv_m Δv(k+i-dv-1-m)`` with every
+        past output zero; column ``p`` is the response to ``Δv(k-p) = 1``
+        (``p = 0`` is the increment measured at this sample). Increments at or
+        before ``k`` that act at or before ``k`` are already in the measured
+        outputs, so only their effect after ``k`` is added.
+        """
+        at, d, N = self.a_tilde, self.model.d, self.N
+        n, na = d + N, self.na
+        ncol = dv + bv.size
+        X = np.zeros((n + na + 1, ncol))            # row i + na <-> prediction of y(k+i); rows < na + 1: zero
+        for i in range(1, n + 1):
+            r = i + na
+            for t in range(1, at.size):
+                X[r] -= at[t] * X[r - t]
+            for mm in range(bv.size):
+                p = dv + 1 + mm - i                  # Δv(k - p); 0 <= p: known at sample k
+                if 0 <= p < ncol:
+                    X[r, p] += bv[mm]
+        return X[na + 1 + d:, :].copy()
+
     # ------------------------------------------------------- predictions
-    def free_response(self, y_hist, du_hist):
+    def free_response(self, y_hist, du_hist, dv_hist=None):
         """The free response ``f = S y_1 + F u_1`` (eqs. 2.34 and 5.36): the predictions if the control is held.
 
         ``f`` holds ``y_hat(k+d+1) ... y_hat(k+d+N)`` with all future increments
@@ -422,6 +550,10 @@ class GPC(DiscreteController):
             ``y_1 = [y(k), ..., y(k-na)]``, newest first.
         du_hist : array_like, length ``d + nb``
             ``u_1 = [du(k-1), ..., du(k-d-nb)]``, newest first.
+        dv_hist : array_like, length ``dv + nbv + 1``, optional
+            With a disturbance model: ``v_1 = [Δv(k), ..., Δv(k-dv-nbv)]``
+            (newest first, ``Δv(k)`` measured at this sample); ``Fv v_1`` is
+            added. Default: no disturbance term.
 
         Returns
         -------
@@ -440,7 +572,19 @@ class GPC(DiscreteController):
         >>> g.free_response([1.0, 0.9], u1).round(4).tolist()[:3]
         [2.12, 2.23, 2.34]
         """
-        return self._free(np.asarray(y_hist, dtype=float), np.asarray(du_hist, dtype=float))
+        f = self._free(np.asarray(y_hist, dtype=float), np.asarray(du_hist, dtype=float))
+        if dv_hist is None:
+            return f
+        return f + self.Fv @ self._check_dv_hist(dv_hist)
+
+    def _check_dv_hist(self, dv_hist):
+        if self.disturbance_model is None:
+            raise ValueError("dv_hist needs a disturbance model (GPC(..., disturbance=...))")
+        dv = np.asarray(dv_hist, dtype=float)
+        if dv.shape != (self.Fv.shape[1],):
+            raise ValueError(f"dv_hist must hold {self.Fv.shape[1]} increments [dv(k), ..., dv(k-dv-nbv)], "
+                             f"got shape {dv.shape}")
+        return dv
 
     def _free(self, y1, u1):
         """``S y_1 + F u_1``; with the exact path's large coefficients, as ``y(k) + S (y_1 - y(k)) + F u_1``.
@@ -458,7 +602,7 @@ class GPC(DiscreteController):
             f = self.S @ y1
         return f + self.F @ u1 if u1.size else f
 
-    def free_response_diophantine(self, y_hist, du_hist):
+    def free_response_diophantine(self, y_hist, du_hist, dv_hist=None):
         """The free response ``f`` computed from the Diophantine equations (eqs. 2.29-2.32), to check :meth:`free_response`.
 
         For each ``j = d + i`` it forms ``F_j y(k)`` plus the part of
@@ -470,6 +614,9 @@ class GPC(DiscreteController):
             ``[y(k), ..., y(k-na)]``, newest first.
         du_hist : array_like, length ``d + nb``
             ``[du(k-1), ..., du(k-d-nb)]``, newest first.
+        dv_hist : array_like, length ``dv + nbv + 1``, optional
+            ``[Δv(k), ..., Δv(k-dv-nbv)]`` with a disturbance model: adds the
+            known part of ``E_j Bv`` applied to them.
 
         Returns
         -------
@@ -487,6 +634,7 @@ class GPC(DiscreteController):
         m = self.model
         y_hist = np.asarray(y_hist, dtype=float)
         du_hist = np.asarray(du_hist, dtype=float)
+        dv = None if dv_hist is None else self._check_dv_hist(dv_hist)
         f = np.zeros(self.N)
         for i in range(1, self.N + 1):
             j = m.d + i
@@ -496,10 +644,17 @@ class GPC(DiscreteController):
             for mm in range(i, Gj.size):       # G_j du(k+i-1-m): past increments for m >= i
                 p = mm - i + 1
                 acc += Gj[mm] * du_hist[p - 1]
+            if dv is not None:                 # E_j Bv dv(k+j-dv-1-m): known for m >= j - dv - 1
+                dm = self.disturbance_model
+                Gv = npoly.polymul(E, dm.b)
+                for mm in range(max(0, j - dm.d - 1), Gv.size):
+                    p = mm - (j - dm.d - 1)
+                    if p < dv.size:
+                        acc += Gv[mm] * dv[p]
             f[i - 1] = acc
         return f
 
-    def predict(self, du_future, y_hist, du_hist):
+    def predict(self, du_future, y_hist, du_hist, dv_hist=None):
         """The predicted outputs ``y_hat = G du + f`` (eq. 2.34): forced plus free response.
 
         Parameters
@@ -510,6 +665,9 @@ class GPC(DiscreteController):
             ``[y(k), ..., y(k-na)]``, newest first.
         du_hist : array_like, length ``d + nb``
             ``[du(k-1), ..., du(k-d-nb)]``, newest first.
+        dv_hist : array_like, length ``dv + nbv + 1``, optional
+            ``[Δv(k), ..., Δv(k-dv-nbv)]`` with a disturbance model
+            (:meth:`free_response`); future ``Δv`` are taken as zero.
 
         Returns
         -------
@@ -526,7 +684,7 @@ class GPC(DiscreteController):
         >>> g.predict([0.1, 0.1], [0.0, 0.0], np.zeros(10)).round(4).tolist()[:4]
         [0.01, 0.03, 0.05, 0.07]
         """
-        return self.G @ np.asarray(du_future, dtype=float) + self.free_response(y_hist, du_hist)
+        return self.G @ np.asarray(du_future, dtype=float) + self.free_response(y_hist, du_hist, dv_hist)
 
     # ---------------------------------------------------------------- QP
     def qp_data(self, f, r, u_prev, limits=None):
@@ -782,6 +940,58 @@ class GPC(DiscreteController):
         self._last_x = None
         self.u_unconstrained = 0.0
         self.active_limit = ""
+        self.disturbance = 0.0
+        self._v_last = 0.0
+        self._dvh = np.zeros(self.Fv.shape[1])
+
+    @property
+    def measures_disturbance(self):
+        """True when the GPC has a measured-disturbance model (``disturbance=``) and takes :meth:`set_disturbance`."""
+        return self.disturbance_model is not None
+
+    def set_disturbance(self, v):
+        """Give the measured disturbance ``v(k)`` for the next :meth:`compute` (feedforward).
+
+        The loop calls it once per sample, before :meth:`compute`, with the
+        value measured at this sample; the value is held (``Δv = 0``) at the
+        samples where it is not called. :meth:`compute` forms
+        ``Δv(k) = v(k) - v(k-1)`` from it and adds ``Fv v_1`` to the free
+        response (the later increments are taken as zero).
+
+        Parameters
+        ----------
+        v : float
+            The measured disturbance ``v(k)``, in the units of the disturbance
+            model (for ``disturbance="input"``: the load added to ``u``).
+
+        Raises
+        ------
+        ValueError
+            If the GPC has no disturbance model, or ``v`` is not finite.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> g = dt.GPC("2/(s^2+12*s+24)", N=10, Nu=2, lam=0.0, Ts=0.02, disturbance="input")
+        >>> g.set_disturbance(5.0)
+        >>> print(f"{g.compute(0.0, 0.0):.4f}")      # the whole load is cancelled at once (no limits)
+        -5.0000
+        """
+        if self.disturbance_model is None:
+            raise ValueError(f"{type(self).__name__} has no disturbance model: build it with disturbance='input', "
+                             "(b_v, d_v) or a model of the disturbance path to feed a measured disturbance")
+        v = float(v)
+        if not math.isfinite(v):
+            raise ValueError(f"the measured disturbance v must be finite, got {v!r}")
+        self.disturbance = v
+
+    def _push_disturbance(self):
+        """Shift ``Δv(k) = v(k) - v(k-1)`` into ``v_1`` (one call per sample); return ``v_1``."""
+        dvh = self._dvh
+        dvh[1:] = dvh[:-1]
+        dvh[0] = self.disturbance - self._v_last
+        self._v_last = self.disturbance
+        return dvh
 
     def push_output(self, y):
         """Push the measured ``y(k)`` into the output history; return ``(y_1, u_1)`` for :meth:`free_response`.
@@ -839,6 +1049,10 @@ class GPC(DiscreteController):
         """
         y1, u1 = self.push_output(float(y))
         f = self._free(y1, u1)
+        if self._dvh.size:                       # feedforward: the measured disturbance's effect
+            dvh = self._push_disturbance()
+            if dvh.any():
+                f = f + self.Fv @ dvh
         du_uc = float(self.K[0] @ (r - f))
         self.u_unconstrained = self.u_prev + du_uc
         if not self._constrained():
@@ -928,6 +1142,40 @@ class GPC(DiscreteController):
         den = npoly.polymul([1.0, -1.0], np.concatenate([[1.0], -self.l_u]))
         return (-Ly, den), (np.array([-self.v.sum()]), Ly)
 
+    def feedforward(self):
+        """The unconstrained law's feedforward from the measured disturbance, ``u_ff = FF(z) v``, as (num, den) in z^-1.
+
+        The first row of the law gains the terms ``l_v . v_1``
+        (``l_v = -k_1 Fv``), so that ``u = C(z)[F(z) r - y] + FF(z) v`` with
+        ``FF = (l_v0 + l_v1 z^-1 + ...)/(1 - l_u1 z^-1 - ...)``: the numerator
+        acts on ``v`` itself because the law's ``Δ`` cancels against the
+        ``Δv`` of the predictions. :meth:`two_dof` is unchanged by it.
+
+        Returns
+        -------
+        (ndarray, ndarray)
+            Numerator ``l_v`` and denominator ``[1, -l_u1, -l_u2, ...]``.
+
+        Raises
+        ------
+        ValueError
+            If the GPC has no disturbance model.
+
+        Examples
+        --------
+        For a load at the input of the DC motor of section 5.4 (``lam = 0``)
+        the feedforward cancels the load in steady state, ``FF(1) = -1``:
+
+        >>> import deadtime as dt
+        >>> g = dt.GPC("2/(s^2+12*s+24)", N=10, Nu=2, lam=0.0, Ts=0.02, disturbance="input")
+        >>> num, den = g.feedforward()
+        >>> print(f"{num.sum() / den.sum():.6f}")
+        -1.000000
+        """
+        if self.disturbance_model is None:
+            raise ValueError(f"{type(self).__name__} has no disturbance model (disturbance=None): no feedforward")
+        return self.l_v.copy(), np.concatenate([[1.0], -self.l_u])
+
     def equivalent(self):
         """The unconstrained GPC as a :class:`deadtime.LinearController` (2DOF, eqs. 5.40-5.41)."""
         C, F = self.two_dof()
@@ -1007,8 +1255,9 @@ class GPC(DiscreteController):
 
     def __repr__(self):
         lim = "" if not self._constrained() else f", limits={self.limits}"
+        ff = ", feedforward" if self.disturbance_model is not None else ""
         return (f"{type(self).__name__}(N={self.N}, Nu={self.Nu}, lam={_fmt(self.lam)}, d={self.model.d}, "
-                f"Ts={self.Ts:g}{lim})")
+                f"Ts={self.Ts:g}{lim}{ff})")
 
 
 def _fmt(arr):
@@ -1157,6 +1406,22 @@ class _ExactPrediction:
         self.S_int = S_int
         S = _to_float(S_int.ravel(), self.P + self.qa).reshape(S_int.shape)
         return S, F, s[:N]
+
+    def disturbance_matrix(self, bv, dv):
+        """``Fv[r, p] = sum_{m >= p - dv} bv_m h(d + r + p - dv - m)`` exactly, rounded once (see ``GPC.Fv``)."""
+        Bv, qv = _dyadic(bv)
+        N, d, P, off, Hp = self.N, self.d, self.P, self.off, self.Hp
+        ncol = dv + len(Bv)
+        Fv = np.zeros((N, ncol))
+        for p in range(ncol):
+            col = np.zeros(N, dtype=object)
+            for m in range(max(0, p - dv), len(Bv)):
+                shift = d + p - dv - m             # h(shift + r); h(n) = 0 for n < 0
+                r0 = max(0, -shift)
+                if r0 < N:
+                    col[r0:] += Bv[m] * Hp[off + shift + r0: off + shift + N]
+            Fv[:, p] = _to_float(col, P + qv)
+        return Fv
 
     def law(self, k1):
         """``-k1 @ S`` computed exactly from the integer ``S`` and rounded once (the ``l_y`` of eq. 5.38)."""

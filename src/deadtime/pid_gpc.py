@@ -12,6 +12,11 @@ same law predicts the unconstrained *next* increment ``Δu_UC(k+1)``
 constrained GPC's move (Figs. 36-37). :func:`pid_from_gpc` computes all of it
 from the GPC tuning; :meth:`GPCPID.controller` builds the loop for
 :func:`deadtime.simulate`, and the alternatives of Fig. 38 for comparison.
+
+With ``pid_from_gpc(..., disturbance=...)`` (issue 17) both rows of the law
+gain the feedforward terms of a measured disturbance, taken from the GPC
+with the same disturbance model (:class:`deadtime.GPC`), so that PI/PID +
+predictor + CSG is still the constrained GPC move by move.
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from .limits import Limits, limit_code
 __all__ = ["GPCPID", "GPCPIDController", "pid_from_gpc"]
 
 
-def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None):
+def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None, disturbance=None):
     """The PI/PID, reference filter, predictor and CSG constants of a GPC with ``Nu = 2``.
 
     Parameters
@@ -47,6 +52,12 @@ def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None):
     Ts : float, optional
         Sampling period (seconds, > 0); required for a continuous plant,
         taken from a discrete model otherwise.
+    disturbance : None, "input", (b_v, d_v) or a model, optional
+        A measured disturbance for feedforward, as in :class:`deadtime.GPC`
+        (``"input"``: a load at the plant input). Both rows of the law gain
+        its terms (``l_v`` and ``lv_tilde``), so the PI/PID + predictor + CSG
+        stays the constrained GPC with the same disturbance model. Default
+        None: no feedforward (the controller of the thesis).
 
     Returns
     -------
@@ -64,10 +75,28 @@ def pid_from_gpc(model, N, lam, Nu=2, *, delta=1.0, Ts=None):
     >>> d = dt.pid_from_gpc(dt.DelayedTF([2.0], [1, 12, 24]), N=10, lam=0.0, Ts=0.02)   # section 5.4
     >>> print(f"K_du = {d.K_du:.3f}, K_u = {d.K_u:.4f}, lu1_tilde = {d.lu1_tilde:.4f}")
     K_du = 1.221, K_u = 0.2575, lu1_tilde = 0.2684
+
+    With a load measured at the plant input the law gains the feedforward
+    ``l_v0 Δv(k) + l_v1 Δv(k-1)``; here ``l_v = [-1, l_u1]``, so that
+    ``FF(z) = -1``: the unconstrained PID subtracts the measured load.
+
+    >>> f = dt.pid_from_gpc(dt.DelayedTF([2.0], [1, 12, 24]), N=10, lam=0.0, Ts=0.02, disturbance="input")
+    >>> print(f"{f.l_v[0]:.4f} {f.l_v[1]:.4f} {f.l_u[0]:.4f}")
+    -1.0000 -0.7424 -0.7424
+    >>> num, den = f.feedforward
+    >>> print(f"{num.sum() / den.sum():.6f}")
+    -1.000000
+
+    The predictor's feedforward weighs ``Δv(k-1)`` as it weighs ``Δu(k-1)``
+    (``lu1_tilde``) and ``Δv(k)`` not at all: a load at the input acts like
+    a past move.
+
+    >>> print(f"{abs(f.lv_tilde[0]) < 1e-12} {f.lv_tilde[1]:.4f} {f.lu1_tilde:.4f}")
+    True 0.2684 0.2684
     """
     if Nu != 2:
         raise ValueError(f"Nu must be 2: the control signal governor solves the constrained GPC for Nu = 2, got {Nu!r}")
-    g = GPC(model, N, Nu=2, lam=lam, delta=delta, Ts=Ts)
+    g = GPC(model, N, Nu=2, lam=lam, delta=delta, Ts=Ts, disturbance=disturbance)
     m = g.model
     if m.d != 0:
         raise ValueError(
@@ -103,6 +132,14 @@ class GPCPID:
         CSG gains of eq. 5.34.
     C, F : (num, den) in powers of z^-1
         Feedback controller (eq. 5.41) and reference filter (eq. 5.40).
+    l_v, lv_tilde : ndarray
+        Feedforward coefficients of the two rows (the measured disturbance's
+        increments ``[Δv(k), Δv(k-1), ...]``, see :class:`deadtime.GPC`):
+        ``Δu_UC(k)`` of eq. 5.38 gains ``l_v . v_1`` and ``Δu_UC(k+1)`` of
+        eq. 5.49 gains ``lv_tilde . v_1``. Empty without a disturbance model.
+    feedforward : (num, den) in powers of z^-1, or None
+        ``u_ff = FF(z) v`` of the unconstrained law (:meth:`deadtime.GPC.feedforward`);
+        None without a disturbance model.
 
     Parameters
     ----------
@@ -141,6 +178,10 @@ class GPCPID:
         self.ly_tilde = -k2 @ g.S
         self.lu1_tilde = float(-k2 @ g.F[:, 0]) if g.F.shape[1] else 0.0
         self.v_tilde = float(k2.sum())
+        # feedforward (disturbance model only): the same rows applied to the disturbance's matrix Fv
+        self.l_v = g.l_v
+        self.lv_tilde = -k2 @ g.Fv if g.Fv.shape[1] else np.zeros(0)
+        self.feedforward = g.feedforward() if g.disturbance_model is not None else None
         ly, lu = self.l_y, self.l_u
         Ts = self.Ts
         if g.na == 1:
@@ -206,7 +247,10 @@ class GPCPID:
         Raises
         ------
         ValueError
-            For output limits or an unknown ``handling``.
+            For output limits or an unknown ``handling``, and for "bc" or None
+            with a disturbance model (their linear forms have no feedforward
+            input; "csg" and "clip" take the measured disturbance through
+            :meth:`GPCPIDController.set_disturbance`).
 
         Examples
         --------
@@ -228,6 +272,9 @@ class GPCPID:
         limits = Limits.coerce(limits)
         if limits.y is not None:
             raise ValueError("the CSG handles magnitude and increment limits only; output limits are not supported")
+        if self.feedforward is not None and handling not in ("csg", "clip"):
+            raise ValueError(f"handling={handling!r} has no feedforward input: with a disturbance model use "
+                             "handling='csg' or 'clip' (or build the design without disturbance=)")
         if handling in ("csg", "clip"):
             return GPCPIDController(self, limits, governor=handling, method=method)
         if handling is None:
@@ -276,6 +323,17 @@ class GPCPIDController(DiscreteController):
     method : {"exact", "thesis"}, optional
         The CSG's method (see :class:`deadtime.CSG`; "csg" only).
 
+    Notes
+    -----
+    With a disturbance model in the design (``pid_from_gpc(...,
+    disturbance=...)``) the loop gives the measured ``v(k)`` to
+    :meth:`set_disturbance` before each :meth:`compute`; both
+    ``Δu_UC(k)`` and ``Δu_UC(k+1)`` gain their feedforward terms, and the
+    governor's move is the constrained GPC's with the same disturbance model.
+    :func:`deadtime.simulate` does not pass a measured disturbance yet: wrap
+    the controller so that its ``compute`` first calls ``set_disturbance``
+    with the load of that sample (see ``tests/test_feedforward.py``).
+
     Examples
     --------
     With the CSG the PID of section 5.4 applies the constrained GPC's moves
@@ -300,6 +358,18 @@ class GPCPIDController(DiscreteController):
     >>> pid.update(u)
     >>> print(u, f"{pid.du_uc[0]:.1f}", pid.active_limit)
     1.0 333.5 du_max
+
+    Feedforward of a load of 5 measured at the plant input, with the output
+    and reference at zero and ``u(k-1) = 6``: the unconstrained law wants
+    ``Δu = -5`` at once, the increment limit allows -1:
+
+    >>> ff = dt.pid_from_gpc(plant, N=10, lam=0.0, Ts=0.02, disturbance="input").controller(lim)
+    >>> ff.reset()
+    >>> ff.u_prev = 6.0
+    >>> ff.set_disturbance(5.0)
+    >>> u = ff.compute(0.0, 0.0)
+    >>> print(f"{ff.du_uc[0]:.4f} {u:.4f}", ff.active_limit)
+    -5.0000 5.0000 du_min
     """
 
     def __init__(self, design, limits, governor="csg", method="exact"):
@@ -315,7 +385,35 @@ class GPCPIDController(DiscreteController):
         self._ly = [float(v) for v in design.l_y]
         self._lyt = [float(v) for v in design.ly_tilde]
         self._lu1 = float(design.l_u[0]) if design.l_u.size else 0.0
+        self._lv = [float(v) for v in design.l_v]              # feedforward (empty: none)
+        self._lvt = [float(v) for v in design.lv_tilde]
         self.reset()
+
+    @property
+    def measures_disturbance(self):
+        """True when the design has a disturbance model, so that :meth:`set_disturbance` is taken."""
+        return bool(self._lv)
+
+    def set_disturbance(self, v):
+        """Give the measured disturbance ``v(k)`` for the next :meth:`compute` (held when not called).
+
+        Parameters
+        ----------
+        v : float
+            The measured disturbance, in the units of the design's disturbance
+            model (``"input"``: the load added to ``u``).
+
+        Raises
+        ------
+        ValueError
+            Without a disturbance model in the design, or for a non-finite ``v``.
+        """
+        if not self._lv:
+            raise ValueError("this controller has no feedforward: design it with pid_from_gpc(..., disturbance=...)")
+        v = float(v)
+        if not np.isfinite(v):
+            raise ValueError(f"the measured disturbance v must be finite, got {v!r}")
+        self.disturbance = v
 
     def reset(self):
         """Back to rest: zero past outputs, increments and control."""
@@ -325,9 +423,16 @@ class GPCPIDController(DiscreteController):
         self.u_unconstrained = 0.0
         self.active_limit = ""
         self.du_uc = (0.0, 0.0)
+        self.disturbance = 0.0
+        self._v_last = 0.0
+        self._dv = [0.0] * len(self._lv)
 
     def compute(self, r, y):
         """Control ``u(k) = u(k-1) + Δu*(k)``, from ``Δu_UC(k)`` (eq. 5.38) and ``Δu_UC(k+1)`` (eq. 5.49).
+
+        With feedforward both gain the terms of the measured disturbance
+        (``l_v`` and ``lv_tilde`` applied to ``[Δv(k), Δv(k-1), ...]``, with
+        ``v(k)`` from :meth:`set_disturbance`).
 
         Parameters
         ----------
@@ -350,6 +455,14 @@ class GPCPIDController(DiscreteController):
         for c0, c1, v in zip(self._ly, self._lyt, yh):
             du0 += c0 * v
             du1 += c1 * v
+        if self._lv:                                          # feedforward: eq. 5.38 and 5.49 with Fv
+            dv = self._dv
+            dv.pop()
+            dv.insert(0, self.disturbance - self._v_last)
+            self._v_last = self.disturbance
+            for c0, c1, w in zip(self._lv, self._lvt, dv):
+                du0 += c0 * w
+                du1 += c1 * w
         self.du_uc = (du0, du1)
         self.u_unconstrained = self.u_prev + du0
         up = self.u_prev
@@ -381,4 +494,5 @@ class GPCPIDController(DiscreteController):
 
     def __repr__(self):
         m = f", method={self.csg.method!r}" if self.csg is not None else ""
-        return f"GPCPIDController({self.design.kind}, governor={self.governor!r}{m}, Ts={self.Ts:g})"
+        ff = ", feedforward" if self._lv else ""
+        return f"GPCPIDController({self.design.kind}, governor={self.governor!r}{m}{ff}, Ts={self.Ts:g})"

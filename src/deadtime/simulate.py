@@ -497,7 +497,7 @@ def _n_samples(t_end, Ts):
     return n
 
 
-def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, limits=None, Ts=None):
+def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, limits=None, Ts=None, q_meas=None):
     """Simulate a sampled closed loop with an exact continuous plant.
 
     Parameters
@@ -522,6 +522,11 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
     Ts : float, optional
         Sampling period (seconds); needed only if the controller has no
         ``Ts`` attribute, and otherwise it must equal the controller's.
+    q_meas : number, Signal, callable or array, optional
+        The disturbance as a controller with feedforward measures it
+        (``controller.measures_disturbance`` true): it is given to
+        ``controller.set_disturbance`` before each ``compute``. Default ``q``
+        itself (a perfect measurement); other controllers ignore it.
 
     Returns
     -------
@@ -562,6 +567,11 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
     t = np.arange(n) * Ts
     r_arr = as_signal_array(r, t, "r")
     q_arr = as_signal_array(q, t, "q")
+    measures = bool(getattr(controller, "measures_disturbance", False))
+    if measures:
+        if not callable(getattr(controller, "set_disturbance", None)):
+            raise ParameterTypeError("controller says it measures the disturbance but has no set_disturbance()")
+        qm_list = (q_arr if q_meas is None else as_signal_array(q_meas, t, "q_meas")).tolist()
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     noise = rng.normal(0.0, np.sqrt(noise_var), n) if noise_var > 0 else np.zeros(n)
 
@@ -607,6 +617,8 @@ def simulate(plant, controller, t_end, r=1.0, q=None, noise_var=0.0, seed=None, 
         if not abs(yk) <= stop_at:                    # also NaN: nothing more to learn from this run
             stopped = k
             break
+        if measures:                                  # feedforward: the measured load of this sample first
+            controller.set_disturbance(qm_list[k])
         uk = compute(r_list[k], yk + noise_list[k])
         if type(uk) is not float:
             uk = _as_control(uk, k)
