@@ -20,8 +20,9 @@ Constraints
 Predictive control
     :class:`GPC`, :class:`DTCGPC`, :func:`diophantine`, :class:`QPInfeasible`
 The control signal governor
-    :class:`CSG`, :func:`csg_constants`, :func:`pid_from_gpc` (:class:`GPCPID`,
-    :class:`GPCPIDController`)
+    :class:`CSG`, :class:`GovernedGPC` (a GPC with ``Nu = 2`` whose constrained
+    move, output limits included, the governor gives), :func:`csg_constants`,
+    :func:`pid_from_gpc` (:class:`GPCPID`, :class:`GPCPIDController`)
 Simulation
     :func:`simulate`, :class:`Limits`, :class:`SimResult`, :func:`step`, and the
     closed-loop figures :func:`time_axes`, :func:`plot_run`, :func:`plot_runs`,
@@ -40,7 +41,7 @@ from .smith import FilteredSmithPredictor, SmithPredictor, fsp_discrete_blocks, 
 from .pid import PIDController, SeriesPID, pid_from_fsp
 from .gpc import DTCGPC, GPC, QPInfeasible, diophantine
 from .mapping import ConstraintMapping
-from .csg import CSG, csg_constants
+from .csg import CSG, GovernedGPC, csg_constants
 from .pid_gpc import GPCPID, GPCPIDController, pid_from_gpc
 from .signals import Signal, step
 from .simulate import SimResult, SimulationDiverged, label_time_axes, plot_run, plot_runs, shade_active, simulate, time_axes
@@ -65,7 +66,7 @@ __all__ = [
     "PIDController", "SeriesPID", "pid_from_fsp",
     "GPC", "DTCGPC", "QPInfeasible", "diophantine",
     "ConstraintMapping", "output_bounds", "control_interval",
-    "CSG", "csg_constants", "GPCPID", "GPCPIDController", "pid_from_gpc",
+    "CSG", "GovernedGPC", "csg_constants", "GPCPID", "GPCPIDController", "pid_from_gpc",
     "Signal", "step", "Limits", "SimResult", "SimulationDiverged", "simulate", "shade_active", "time_axes", "plot_run", "plot_runs",
     "label_time_axes",
     "Margins", "margins", "loop_response", "performance_index", "robustness_index",

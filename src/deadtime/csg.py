@@ -89,6 +89,52 @@ orientations, projections nested ``Nu - 1`` deep), but its worst case grows
 like ``(2 Nu - 1)! / Nu!``: 241 projections for ``Nu = 4``, 2937 for
 ``Nu = 5`` (the benchmark counts them); there an active-set solver wins.
 
+**Output limits** (``Nu = 2``; beyond the thesis, issue 17). Limits
+``y_min <= y_hat <= y_max`` on the predictions ``y_hat = f + G x``
+(eqs. 2.34, 2.43) add ``N`` rows ``g_i' x`` (the rows of the GPC's ``G``),
+each with the interval ``[y_min - f_i, y_max - f_i]`` that moves with the
+free response ``f``. The feasible set is still a convex polygon, now with up
+to ``2 N`` more edges, and the argument above does not use the number of
+edges: if ``x_UC`` is feasible it is the answer; otherwise the optimum lies
+on the line of a constraint that ``x_UC`` violates, and on that line the
+cost is ``J_j + t^2`` (``t``: the position along the line, scaled to unit
+H-norm, from the H-projection ``p_j`` of ``x_UC``), so the best point of the
+line is ``p_j`` clamped to the segment that the other rows leave (each row
+bounds ``t`` from one side or the other; a parallel row is constant on the
+line and either holds or empties the segment). The optimum is the cheapest
+of these clamped projections. :meth:`CSG.step_y` visits the violated lines
+farthest first (the optimal cost is at least ``J_j`` for every violated
+``j``, so the farthest line is the likeliest to hold the optimum) and stops
+at the first point where the KKT conditions are seen to hold: a projection
+that needs no clamping (one active constraint, its multiplier of the right
+sign), or a clamped point, a vertex of two lines, whose two multipliers
+(from ``H (x - x_UC) + m_j a_j + m_k a_k = 0``) have the right signs. What
+depends only on ``H`` and ``G`` (projection vectors, directions, the
+``a_k' d_j`` of every pair of rows, parallel pairs set to exact zeros) is
+computed at construction; a row of ``G`` with norm below ``1e-12`` times
+the largest is taken as zero (its prediction is ``f_i`` whatever the moves).
+Per sample the rule costs ``O(N)`` to test ``x_UC`` and ``O(N)`` per line
+visited: ``O(N^2)`` in the worst case (every row violated, no early stop,
+e.g. when the limits cannot be met), ``O(N)`` when the first line visited
+holds the optimum. ``bench/bench_csg_output.py`` counts the lines visited
+(about 2 per infeasible ``x_UC`` in the case study's loop with ``N = 10``)
+and times the rule against DAQP: in pure Python it is about as fast as
+DAQP's compiled solver called from Python on the case study's loop
+(``N = 10``), about half as fast on random instances with ``N = 10`` and
+about six times slower with ``N = 30``; its merit is a bounded,
+iteration-free sequence of float operations (no solver to embed). If the polygon is empty (the
+output limits cannot be met with the moves allowed) no line has a non-empty
+segment, and the governor follows the hard-limit rule of :class:`deadtime.GPC`:
+it drops the output limits for that sample (the move of the QP with the
+increment and magnitude limits only, i.e. :meth:`CSG.step`) and says so in
+``last_status = "y dropped"``. Soft output limits (a slack weighted by
+``soft_y``) add a third unknown and are not reproduced. For ``Nu = 3`` output
+limits are refused (ValueError): the nested rule would have ``N + 5``
+planes, ``(N + 5)(N + 4)`` lines and ``O(N^3)`` work per sample in its worst
+case, and an active-set solver is the better tool there.
+:class:`GovernedGPC` wraps an unconstrained GPC (``Nu = 2``) and this
+governor into a controller that reproduces the constrained GPC.
+
 Everything that depends only on ``H`` and the limits is computed once, at
 construction; :meth:`CSG.step` is then a few dozen float operations
 (a few hundred for ``Nu = 3``).
@@ -96,11 +142,17 @@ construction; :meth:`CSG.step` is then a few dozen float operations
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
+
+from .controller import DiscreteController
+from .gpc import GPC, QPInfeasible
+from .limits import Limits
 from .validation import check_pair
 
-__all__ = ["CSG", "csg_constants"]
+__all__ = ["CSG", "GovernedGPC", "csg_constants"]
 
 _INF = float("inf")
 _BLOCK = 4096
@@ -203,7 +255,8 @@ def csg_constants(H):
         V = np.eye(2) - Hi @ a.T @ a / float((a @ Hi @ a.T)[0, 0])
         v = V[0]
         out["v" + key] = v.copy()
-        out["gamma" + key] = -v[0] / v[1] if v[1] != 0 else (-np.sign(v[0]) * _INF)
+        with np.errstate(over="ignore"):                # a nearly vertical direction: an infinite slope
+            out["gamma" + key] = -v[0] / v[1] if v[1] != 0 else (-np.sign(v[0]) * _INF)
     out["K_du"] = -out["gamma1"]
     out["K_u"] = -out["gamma2"] - 1.0
     return out
@@ -260,6 +313,30 @@ def _tables3(H):
     return K, w, KL, WL, CL, DL, WV
 
 
+def _output_rows(G, y_limits, nu, method):
+    """Validate ``G`` and ``y_limits`` of :class:`CSG`; return them as ``(float array or None, pair or None)``."""
+    if G is None and y_limits is None:
+        return None, None
+    if G is None or y_limits is None:
+        raise ValueError("G and y_limits go together: the output limits act on the moves through G "
+                         f"(got G={'None' if G is None else 'an array'}, y_limits={y_limits!r})")
+    if nu != 2:
+        raise ValueError(f"y_limits are supported for Nu = 2 only (a 2x2 H), got Nu = {nu}: with three moves "
+                         "the exact rule would need O(N^3) work per sample; use GPC.solve_qp")
+    if method != "exact":
+        raise ValueError(f"y_limits need method='exact' (Algorithm 7 has no output limits), got {method!r}")
+    pair = check_pair("y_limits", y_limits)
+    try:
+        G = np.array(G, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"G must be an (N, 2) array of numbers, got {type(G).__name__}") from exc
+    if G.ndim != 2 or G.shape[1] != 2 or G.shape[0] < 1:
+        raise ValueError(f"G must have shape (N, 2) with N >= 1 (the GPC's G for Nu = 2), got {G.shape}")
+    if not np.all(np.isfinite(G)):
+        raise ValueError("G must be finite")
+    return G, pair
+
+
 class CSG:
     """The constrained GPC move for ``Nu = 2`` (thesis section 5.2) or ``Nu = 3`` from the unconstrained one.
 
@@ -278,6 +355,14 @@ class CSG:
     method : {"exact", "thesis"}
         ``"exact"``: the QP's first move; ``"thesis"``: Algorithm 7 as printed
         (see the module docstring; ``Nu = 2`` only).
+    G : array (N, 2), optional
+        The GPC's step-response matrix (``GPC.G``, eq. 2.33), needed with
+        ``y_limits``: the predictions are ``y_hat = f + G x``.
+    y_limits : (y_min, y_max) or None
+        Limits of the predicted outputs ``y_hat(k+d+1) ... y_hat(k+d+N)``
+        (eq. 2.43; one side may be infinite), applied by :meth:`step_y`
+        (``Nu = 2`` and ``method="exact"`` only). :meth:`step` and
+        :meth:`batch` ignore them and stay as fast as without.
 
     Notes
     -----
@@ -298,6 +383,13 @@ class CSG:
         Gains of eq. 5.34 (``K_Δu`` and ``K_u``); None for ``Nu = 3``.
     gamma1, gamma2 : float or None
         Slopes of eq. 5.31; None for ``Nu = 3``.
+    G, y_limits : ndarray or None, tuple or None
+        As given (``G`` as a float array).
+    last_status : str
+        After :meth:`step_y`: ``"ok"`` (the output limits were met: the move
+        is the QP's) or ``"y dropped"`` (they could not be met at that
+        sample and were left out, as :class:`deadtime.GPC` does with hard
+        output limits). ``""`` before the first call.
 
     Examples
     --------
@@ -324,11 +416,13 @@ class CSG:
     (3, 1.0, 0.8)
     """
 
-    def __init__(self, H, du_limits=None, u_limits=None, method="exact"):
+    def __init__(self, H, du_limits=None, u_limits=None, method="exact", *, G=None, y_limits=None):
         H = _hessian(H, (2, 3))
         if method not in ("exact", "thesis"):
             raise ValueError(f"method must be 'exact' or 'thesis', got {method!r}")
         self.Nu = H.shape[0]
+        self.last_status = ""
+        self.G, self.y_limits = _output_rows(G, y_limits, self.Nu, method)
         if self.Nu == 3 and method == "thesis":
             raise ValueError("method='thesis' (Algorithm 7) exists for Nu = 2 only (a 2x2 H); "
                              "use method='exact' with a 3x3 H")
@@ -357,6 +451,10 @@ class CSG:
         step = self._make_step_exact() if method == "exact" else self._make_step_thesis()
         step.__doc__ = CSG.step.__doc__
         self.step = step
+        if self.y_limits is not None:
+            step_y = self._make_step_y(step)
+            step_y.__doc__ = CSG.step_y.__doc__
+            self.step_y = step_y
 
     def __repr__(self):
         if self.Nu == 3:
@@ -416,6 +514,189 @@ class CSG:
         [1.0, 0.666667, 1.0]
         """
         raise NotImplementedError  # pragma: no cover
+
+    def step_y(self, du_uc0, du_uc1, u_prev, f):  # replaced per instance when y_limits are given
+        """Constrained first move ``Δu*(k)`` with the output limits (``Nu = 2``; the CSG built with ``y_limits``).
+
+        The first move of the QP of eq. 2.44 with the increment, magnitude and
+        output limits (eqs. 2.41-2.43), by the rule of the module docstring.
+        When no moves meet the output limits, they are dropped for this
+        sample (the move of :meth:`step`) and ``last_status`` says
+        ``"y dropped"``; otherwise it says ``"ok"``. Arguments are not
+        validated (see the class Notes).
+
+        Parameters
+        ----------
+        du_uc0 : float
+            ``Δu_UC(k)``, the unconstrained first increment (eq. 2.38).
+        du_uc1 : float
+            ``Δu_UC(k+1)``, the unconstrained second increment.
+        u_prev : float
+            ``u(k-1)``, inside ``u_limits``.
+        f : sequence of N floats
+            The free response ``f`` (``GPC.free_response``, eq. 2.34); a list
+            is fastest, a numpy array is converted.
+
+        Returns
+        -------
+        float
+            ``Δu*(k)``.
+
+        Raises
+        ------
+        ValueError
+            If the CSG was built without ``y_limits``.
+
+        Examples
+        --------
+        ``H = 2 I`` (the cost is the squared distance), one prediction
+        ``y_hat = f + x_1 + x_2`` limited to ``y_max = 1``: from ``f = 0``,
+        the unconstrained moves ``(1, 1)`` predict 2, and the nearest moves
+        on ``x_1 + x_2 = 1`` are ``(0.5, 0.5)``. With ``f = 3.5`` and
+        ``|Δu| <= 1`` the limit cannot be met (``x_1 + x_2 >= -2``), so it is
+        dropped:
+
+        >>> import deadtime as dt
+        >>> csg = dt.CSG(2.0 * np.eye(2), du_limits=(-1.0, 1.0), G=[[1.0, 1.0]], y_limits=(-5.0, 1.0))
+        >>> csg.step_y(1.0, 1.0, 0.0, [0.0]), csg.last_status
+        (0.5, 'ok')
+        >>> csg.step_y(1.0, 1.0, 0.0, [3.5]), csg.last_status
+        (1.0, 'y dropped')
+        """
+        raise ValueError("step_y needs a CSG built with y_limits (and G); this one has none: use step")
+
+    def _make_step_y(self, box_step, count=None):
+        # The rule for output limits (module docstring): candidates on the violated lines, clamped.
+        # ``count``: a list [calls with x_UC infeasible, lines projected on] that the step increments
+        # (for the benchmark; None in the hot path).
+        Hm = self.H
+        Gm = self.G
+        rn = np.linalg.norm(Gm, axis=1)
+        zero = rn <= 1e-12 * np.max(rn)                       # (all rows when G = 0)
+        zero_rows = np.flatnonzero(zero).tolist()           # rows that do not depend on x: f alone decides
+        yrows = np.flatnonzero(~zero).tolist()
+        A = np.vstack([[[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]], Gm[~zero]])
+        M = A.shape[0]
+        Hi = np.linalg.inv(Hm)
+        HiA = A @ Hi                                          # rows H^-1 a_j
+        n = np.einsum("ij,ij->i", HiA, A)                     # a_j' H^-1 a_j
+        P = HiA / n[:, None]                                  # p_j = x_UC - P_j (a_j' x_UC - b_j)
+        Dx = np.column_stack([-A[:, 1], A[:, 0]])             # directions of the lines
+        Dx = Dx / np.sqrt(np.einsum("ij,jk,ik->i", Dx, Hm, Dx))[:, None]   # unit H-norm: the cost grows by t^2
+        DK = A @ Dx.T                                         # DK[k, j] = a_k' d_j
+        norms = np.linalg.norm(A, axis=1)
+        DK[np.abs(DK) <= 1e-13 * norms[:, None] * np.linalg.norm(Dx, axis=1)[None, :]] = 0.0   # parallel rows
+        A0, A1 = A[:, 0].tolist(), A[:, 1].tolist()
+        P0, P1 = P[:, 0].tolist(), P[:, 1].tolist()
+        D0, D1 = Dx[:, 0].tolist(), Dx[:, 1].tolist()
+        W = (1.0 / n).tolist()
+        KP = A @ P.T                                          # KP[k, j] = a_k' P_j: z_k at p_j = r_k - KP[k, j] d_j
+        cols = [[(k, float(DK[k, j]), float(KP[k, j])) for k in range(M) if k != j] for j in range(M)]
+        cols_d = [[float(DK[k, j]) for k in range(M)] for j in range(M)]
+        G0, G1 = A0[3:], A1[3:]
+        dlo, dhi, ulo, uhi = self._dlo, self._dhi, self._ulo, self._uhi
+        ylo, yhi = self.y_limits
+        inf = _INF
+        me = self
+        rng = range(M)
+
+        h11, h12, h22 = float(Hm[0, 0]), float(Hm[0, 1]), float(Hm[1, 1])
+
+        def step_y(du_uc0, du_uc1, u_prev, f):
+            if type(f) is not list:
+                f = f.tolist() if hasattr(f, "tolist") else list(f)
+            for i in zero_rows:
+                if not ylo <= f[i] <= yhi:
+                    me.last_status = "y dropped"
+                    return box_step(du_uc0, du_uc1, u_prev)
+            c = ulo - u_prev
+            e = uhi - u_prev
+            fy = [f[i] for i in yrows]
+            lo = [dlo if dlo > c else c, dlo, c] + [ylo - fi for fi in fy]
+            hi = [dhi if dhi < e else e, dhi, e] + [yhi - fi for fi in fy]
+            r = [du_uc0, du_uc1, du_uc0 + du_uc1] + [g0 * du_uc0 + g1 * du_uc1 for g0, g1 in zip(G0, G1)]
+            me.last_status = "ok"
+            viol = []
+            for j in rng:
+                rj = r[j]
+                if rj > hi[j]:
+                    dj = rj - hi[j]
+                elif rj < lo[j]:
+                    dj = rj - lo[j]
+                else:
+                    continue
+                viol.append((dj * dj * W[j], j, dj))
+            if not viol:
+                return du_uc0                                 # the unconstrained optimum is feasible
+            if len(viol) > 1:
+                viol.sort(reverse=True)                       # J* >= J_j for each: the farthest line first
+            best_x = du_uc0
+            best_j = inf
+            if count is not None:
+                count[0] += 1
+            for Jj, j, dj in viol:
+                if count is not None:
+                    count[1] += 1
+                p0 = du_uc0 - P0[j] * dj                      # the H-projection of x_UC on the line
+                p1 = du_uc1 - P1[j] * dj
+                tmin = -inf
+                tmax = inf
+                kmin = kmax = -1
+                for k, Dk, Kk in cols[j]:                     # the segment of the line inside the polygon
+                    zk = r[k] - Kk * dj
+                    if Dk > 0.0:
+                        t1 = (lo[k] - zk) / Dk
+                        t2 = (hi[k] - zk) / Dk
+                    elif Dk < 0.0:
+                        t1 = (hi[k] - zk) / Dk
+                        t2 = (lo[k] - zk) / Dk
+                    else:                                     # parallel: constant on the line
+                        tol = 1e-12 * (1.0 + abs(zk))
+                        if zk < lo[k] - tol or zk > hi[k] + tol:
+                            tmin = inf
+                            tmax = -inf
+                            break
+                        continue
+                    if t1 > tmin:
+                        tmin = t1
+                        kmin = k
+                    if t2 < tmax:
+                        tmax = t2
+                        kmax = k
+                if tmin > tmax:                               # empty, or one point up to rounding
+                    if not tmin - tmax <= 1e-12 * (1.0 + abs(tmin) + abs(tmax)):
+                        continue
+                    t = 0.5 * (tmin + tmax)
+                elif tmin > 0.0 or tmax < 0.0:                # clamped: the vertex of lines j and k
+                    if tmin > 0.0:
+                        t, k = tmin, kmin
+                        upper_k = cols_d[j][k] < 0.0
+                    else:
+                        t, k = tmax, kmax
+                        upper_k = cols_d[j][k] > 0.0
+                    x0 = p0 + t * D0[j]
+                    e0 = x0 - du_uc0
+                    e1 = p1 + t * D1[j] - du_uc1
+                    g0 = h11 * e0 + h12 * e1                  # the cost's gradient H (x - x_UC)
+                    g1 = h12 * e0 + h22 * e1
+                    aj0, aj1, ak0, ak1 = A0[j], A1[j], A0[k], A1[k]
+                    det = aj0 * ak1 - ak0 * aj1
+                    mj = (ak0 * g1 - g0 * ak1) / det          # g + m_j a_j + m_k a_k = 0
+                    mk = (aj1 * g0 - aj0 * g1) / det
+                    if (mj >= 0.0 if dj > 0.0 else mj <= 0.0) and (mk >= 0.0 if upper_k else mk <= 0.0):
+                        return x0                             # KKT holds at the vertex: the optimum
+                else:
+                    return p0                                 # unclamped: KKT holds, the optimum
+                J = Jj + t * t
+                if J < best_j:
+                    best_j = J
+                    best_x = p0 + t * D0[j]
+            if best_j == inf:                                 # no line meets the polygon: it is empty
+                me.last_status = "y dropped"
+                return box_step(du_uc0, du_uc1, u_prev)
+            return best_x
+
+        return step_y
 
     def _make_step_exact(self):
         # A closure over local constants: attribute look-ups would cost as much as the arithmetic.
@@ -841,3 +1122,161 @@ class CSG:
         dx = np.where(np.isfinite(dx), dx, 0.0)
         return _clip(x1u + dx, ug_min, ug_max)
 
+
+
+class GovernedGPC(DiscreteController):
+    """The constrained GPC with ``Nu = 2`` as an unconstrained GPC plus the governor: no optimizer online.
+
+    At each sample it forms the free response ``f`` and the unconstrained
+    moves ``K (r - f)`` (eq. 2.38) with the public API of an unconstrained
+    :class:`deadtime.GPC`, and lets :class:`CSG` (with ``G`` and the output
+    limits when ``limits.y`` is given) turn them into the constrained first
+    move. Its control equals that of ``GPC(..., Nu=2, limits=limits)``
+    (DAQP) to rounding, including the samples where hard output limits
+    cannot be met: both then drop the output limits for that sample (and
+    warn once per run with :class:`deadtime.QPInfeasible`).
+
+    Parameters
+    ----------
+    model : DiscreteModel, or a continuous plant (then ``Ts`` is required)
+        As for :class:`deadtime.GPC`.
+    N : int
+        Prediction horizon (``N >= 2``).
+    lam : float or sequence of 2 floats
+        Weight of the control increments (``>= 0``).
+    delta : float or sequence of N floats
+        Weight of the tracking errors (``> 0``).
+    limits : Limits, optional
+        ``du``, ``u`` and ``y`` (predicted output) limits, as for the GPC.
+    Ts : float, optional
+        Sampling period (taken from a discrete model).
+
+    Attributes
+    ----------
+    gpc : GPC
+        The unconstrained GPC whose predictions are used.
+    csg : CSG
+        The governor.
+    limits : Limits
+        As given (:func:`deadtime.simulate` applies its ``u``/``du`` to the actuator).
+    last_status : str
+        ``"unconstrained"`` (no limits), ``"ok"`` or ``"y dropped"`` (see :meth:`CSG.step_y`).
+    infeasible : int
+        Samples of the last run at which the output limits were dropped.
+    u_unconstrained : float
+        ``u(k-1) + Δu_UC(k)`` at the last sample.
+
+    Examples
+    --------
+    The motor of section 5.4 with an output limit of 0.52 on a 0.5 step
+    gives the same control as the GPC with DAQP; at 11 samples no moves
+    within the increment and magnitude limits keep the predictions below
+    0.52, and both drop the output limit there:
+
+    >>> import warnings
+    >>> import numpy as np, deadtime as dt
+    >>> from deadtime.csg import GovernedGPC
+    >>> motor = dt.DelayedTF([2.0], [1.0, 12.0, 24.0])
+    >>> lim = dt.Limits(du=(-1.0, 1.0), u=(0.0, 14.0), y=(-np.inf, 0.52))
+    >>> g = dt.GPC(motor, 10, Nu=2, lam=0.0, Ts=0.02, limits=lim)
+    >>> c = GovernedGPC(motor, 10, lam=0.0, Ts=0.02, limits=lim)
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", dt.QPInfeasible)
+    ...     a = dt.simulate(motor, g, 1.0, r=0.5)
+    ...     b = dt.simulate(motor, c, 1.0, r=0.5)
+    >>> bool(np.max(np.abs(a.u - b.u)) < 1e-9), g.infeasible, c.infeasible
+    (True, 11, 11)
+    """
+
+    def __init__(self, model, N, lam=1.0, delta=1.0, *, limits=None, Ts=None):
+        self.gpc = GPC(model, N, 2, lam, delta, Ts=Ts)
+        super().__init__(self.gpc.Ts)
+        self.limits = Limits.coerce(limits)
+        lim = self.limits
+        if lim.y is not None:
+            self.csg = CSG(self.gpc.H, lim.du, lim.u, G=self.gpc.G, y_limits=lim.y)
+            self._move = self.csg.step_y
+        else:
+            self.csg = CSG(self.gpc.H, lim.du, lim.u)
+            self._move = None
+        self._K0 = self.gpc.K[0].copy()
+        self._K1 = self.gpc.K[1].copy()
+        self.reset()
+
+    def reset(self):
+        """Return to the initial state (the GPC's histories cleared, ``u(k-1) = 0``, counters cleared)."""
+        self.gpc.reset()
+        self.infeasible = 0
+        self._warned = False
+        self.last_status = "unconstrained"
+        self.u_unconstrained = 0.0
+        self._k = 0
+
+    def compute(self, r, y):
+        """The control ``u(k)``: the governor's first move from the GPC's unconstrained moves.
+
+        Parameters
+        ----------
+        r : float
+            Reference, constant over the horizon.
+        y : float
+            Measured output ``y(k)``.
+
+        Returns
+        -------
+        float
+            ``u(k) = u(k-1) + Δu*(k)``.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> from deadtime.csg import GovernedGPC
+        >>> c = GovernedGPC(dt.DelayedTF([2.0], [1.0, 12.0, 24.0]), 10, lam=0.0, Ts=0.02,
+        ...                 limits=dt.Limits(du=(-1.0, 1.0), u=(0.0, 14.0)))
+        >>> c.compute(0.5, 0.0)
+        1.0
+        """
+        g = self.gpc
+        y1, u1 = g.push_output(float(y))
+        f = g.free_response(y1, u1)
+        e = float(r) - f
+        x0 = float(self._K0 @ e)
+        x1 = float(self._K1 @ e)
+        up = g.u_prev
+        self.u_unconstrained = up + x0
+        lim = self.limits
+        if self._move is not None:
+            du = self._move(x0, x1, up, f)
+            self.last_status = self.csg.last_status
+            if self.last_status == "y dropped":
+                self.infeasible += 1
+                if not self._warned:
+                    warnings.warn(f"GovernedGPC: the output limits cannot be met at sample {self._k} "
+                                  f"(t = {self._k * self.Ts:g} s); they are dropped where this happens",
+                                  QPInfeasible, stacklevel=2)
+                    self._warned = True
+        elif lim.du is not None or lim.u is not None:
+            du = self.csg.step(x0, x1, up)
+            self.last_status = "ok"
+        else:
+            du = x0
+        self._k += 1
+        return up + du
+
+    def update(self, u_applied):
+        """Record the control really applied (passed on to the GPC's history).
+
+        Parameters
+        ----------
+        u_applied : float
+            ``u(k)`` as applied to the plant.
+
+        Examples
+        --------
+        >>> import deadtime as dt
+        >>> from deadtime.csg import GovernedGPC
+        >>> c = GovernedGPC(dt.DelayedTF([2.0], [1.0, 12.0, 24.0]), 10, lam=0.0, Ts=0.02)
+        >>> c.update(0.25); c.gpc.u_prev
+        0.25
+        """
+        self.gpc.update(u_applied)
