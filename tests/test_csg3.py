@@ -188,31 +188,38 @@ def test_exact_nu3_equals_the_enumeration_of_all_active_sets_on_100000_instances
     assert n_moved > 0.5 * len(ref)                     # most instances are constrained
 
 
-def test_exact_nu3_equals_daqp(cases):
-    """DAQP on every fifth group whose H is not too ill-conditioned for a solver's tolerances (cond < 1e8)."""
+def test_exact_nu3_equals_daqp_on_100000_instances(cases):
+    """DAQP on every instance whose H is not too ill-conditioned for a solver's tolerances (cond < 1e8):
+    those of the enumeration's set (where the enumeration is compared too), then more drawn the same way
+    until 100,000 instances have been compared."""
     groups, ref, _, _ = cases
     per = len(groups[0][3])
     checked = degenerate = 0
-    for g in range(0, len(groups), 5):
-        H, dlim, ulim, xuc, up = groups[g]
+    extra, _, _ = _groups(23, 2000, 50)
+    for g, (H, dlim, ulim, xuc, up) in enumerate(groups + extra):
+        if checked >= 100_000:
+            break
         if np.linalg.cond(H) > 1e8:
             continue
         csg = CSG(H, dlim, ulim)
         tol = _tol(H, xuc)
+        enumerated = g < len(groups)
         for k in range(per):
             want = _daqp(H, xuc[k], up[k], dlim, ulim)
+            got = csg.step(*xuc[k].tolist(), float(up[k]))
             if want is None:
                 # DAQP reports "infeasible" when the polytope is a single point: u(k-1) on a limit with
                 # the increment limit on that side 0 (then x = 0 is the only feasible point)
                 lo, hi = dlim if dlim is not None else (-np.inf, np.inf)
                 assert (up[k] == ulim[0] and hi == 0.0) or (up[k] == ulim[1] and lo == 0.0)
-                assert abs(ref[g * per + k]) <= tol and abs(csg.step(*xuc[k].tolist(), float(up[k]))) <= tol
+                assert abs(got) <= tol and (not enumerated or abs(ref[g * per + k]) <= tol)
                 degenerate += 1
                 continue
-            assert abs(csg.step(*xuc[k].tolist(), float(up[k])) - want) <= tol
-            assert abs(ref[g * per + k] - want) <= tol      # the enumeration too
+            assert abs(got - want) <= tol
+            if enumerated:
+                assert abs(ref[g * per + k] - want) <= tol      # the enumeration too
             checked += 1
-    assert checked > 15_000 and degenerate < 0.01 * checked
+    assert checked >= 100_000 and degenerate < 0.01 * checked
 
 
 def test_every_plant_kind_and_lambda_zero_are_covered(cases):
