@@ -52,11 +52,7 @@ library version and the source of the modules it uses.
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
 import sys
-import uuid
 import warnings
 from dataclasses import dataclass, field
 
@@ -66,7 +62,7 @@ from .discretize import c2d
 from .gpc import DTCGPC, GPC, QPInfeasible
 from .limits import Limits
 from .mapping import ConstraintMapping
-from .maps import default_cache_dir, library_version, source_digest
+from .maps import cache_file, library_version, load_cached, save_cached, source_digest
 from .pid import pid_from_fsp
 from .pid_gpc import pid_from_gpc
 from .plants import ipdt
@@ -835,29 +831,16 @@ def constrained_comparison(tuning="fast", noise=DEFAULT_NOISE, tightness=DEFAULT
     settings = {"tuning": tuning, "controllers": list(names), "noise": noise.tolist(), "tightness": tightness.tolist(),
                 "seeds": seeds.tolist(), "noise_is": "standard deviation", "J_scale": "per_sample",
                 "version": library_version(), "source": source_digest(_SOURCES), "format": _FORMAT}
-    digest = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:20]
+    digest, path = cache_file(f"comparison-{tuning}", settings, cache_dir)
     settings["key"] = digest
-    path = None
     if cache:
-        import pathlib
-
-        folder = pathlib.Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
-        path = folder / f"comparison-{tuning}-{digest}.npz"
-        if path.exists():
-            try:
-                with np.load(path, allow_pickle=False) as data:
-                    arrays = {k: data[k] for k in ("J", "active", "y_over")}
-                    stored = json.loads(str(data["settings"]))
-                if stored.get("key") == digest:
-                    return ConstrainedComparison(tuning, names, noise, tightness, seeds, settings=stored, **arrays)
-            except (OSError, ValueError, KeyError):   # a damaged file: recompute it
-                pass
+        hit = load_cached(path, digest)
+        if hit is not None and {"J", "active", "y_over"} <= set(hit[1]):
+            stored, arrays = hit
+            return ConstrainedComparison(tuning, names, noise, tightness, seeds, settings=stored,
+                                         **{k: arrays[k] for k in ("J", "active", "y_over")})
     J, active, y_over = _compute(setup, names, noise, tightness, seeds, bool(progress))
     out = ConstrainedComparison(tuning, names, noise, tightness, seeds, J, active, y_over, settings)
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        # a name of its own per process: two builds (or test workers) may write the same map at once
-        tmp = path.with_name(f"{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.npz")
-        np.savez_compressed(tmp, settings=np.array(json.dumps(settings)), J=J, active=active, y_over=y_over)
-        os.replace(tmp, path)
+    if cache:
+        save_cached(path, settings, {"J": J, "active": active, "y_over": y_over})
     return out

@@ -129,7 +129,7 @@ from .smith import fsp_discrete_blocks
 from .validation import ParameterTypeError, check_integer, check_positive, check_real
 
 __all__ = ["KINDS", "CasePoint", "THESIS_CASES", "ProcessMap", "process_map", "process_maps", "default_cache_dir",
-           "ri_grid", "source_digest", "library_version"]
+           "ri_grid", "source_digest", "library_version", "cache_file", "load_cached", "save_cached"]
 
 KINDS = ("stable", "integrating", "unstable")
 CONTROLLERS = ("pid", "fsp")
@@ -291,6 +291,108 @@ def library_version():
         return version("deadtime")
     except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
         return "unknown"
+
+
+def cache_file(name, key, cache_dir=None):
+    """Where a cached result lives: ``(digest, path)`` for a name and the settings that key it.
+
+    Parameters
+    ----------
+    name : str
+        The start of the file name (``"stable"``, ``"comparison-fast"``, ...).
+    key : dict
+        Everything the result depends on (JSON-serialisable): its inputs,
+        :func:`library_version` and a :func:`source_digest`.
+    cache_dir : str or path, optional
+        Default :func:`default_cache_dir`.
+
+    Returns
+    -------
+    digest : str
+        20 hexadecimal digits of the SHA-256 of ``key`` (sorted JSON).
+    path : pathlib.Path
+        ``<cache_dir>/<name>-<digest>.npz``.
+
+    Examples
+    --------
+    >>> d, p = cache_file("stable", {"n": 40}, cache_dir="some-dir")
+    >>> len(d), p.name == f"stable-{d}.npz", p.parent.name
+    (20, True, 'some-dir')
+    """
+    import pathlib
+
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]
+    folder = pathlib.Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+    return digest, folder / f"{name}-{digest}.npz"
+
+
+def load_cached(path, digest):
+    """The ``(settings, arrays)`` stored by :func:`save_cached` at ``path`` if its key is ``digest``, else None.
+
+    A missing file, another key or a damaged file all give None (the caller
+    then computes the result again).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file (:func:`cache_file`).
+    digest : str
+        The key the stored settings must carry (``settings["key"]``).
+
+    Returns
+    -------
+    (dict, dict of str to numpy.ndarray) or None
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "x.npz"
+    >>> load_cached(path, "abc") is None
+    True
+    >>> save_cached(path, {"key": "abc"}, {"J": np.arange(3.0)})
+    >>> settings, arrays = load_cached(path, "abc")
+    >>> settings["key"], arrays["J"].tolist(), load_cached(path, "other") is None
+    ('abc', [0.0, 1.0, 2.0], True)
+    """
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files if k != "settings"}
+            stored = json.loads(str(data["settings"]))
+    except (OSError, ValueError, KeyError):          # a damaged file: compute again
+        return None
+    return (stored, arrays) if stored.get("key") == digest else None
+
+
+def save_cached(path, settings, arrays):
+    """Store ``settings`` (JSON) and ``arrays`` at ``path``, atomically (see :func:`load_cached`).
+
+    The file is written under a temporary name of its own per process and
+    then renamed, so two builds (or test workers) that save the same result
+    at once cannot leave a half-written file.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file (:func:`cache_file`); its folder is created if needed.
+    settings : dict
+        JSON-serialisable; must hold the ``"key"`` :func:`load_cached` checks.
+    arrays : dict of str to numpy.ndarray
+        The arrays (any names but ``"settings"``).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "sub" / "y.npz"
+    >>> save_cached(path, {"key": "k1", "note": "two arrays"}, {"a": np.ones(2), "b": np.zeros((2, 2))})
+    >>> sorted(load_cached(path, "k1")[1]), sorted(p.name for p in path.parent.iterdir())
+    (['a', 'b'], ['y.npz'])
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.npz")
+    np.savez_compressed(tmp, settings=np.array(json.dumps(settings)), **arrays)
+    os.replace(tmp, path)
 
 
 # ------------------------------------------------------------------ result
@@ -1029,30 +1131,15 @@ def process_map(kind, *, x=None, t0=None, n=40, model_errors=(0.02, 0.10), sampl
                 "fsp_beta": fsp_beta, "t_r": 0.0, "J_scale": "per_sample", "K": 1.0,
                 "tau": None if kind == "integrating" else 1.0, "version": library_version(), "source": source_digest(), "format": _FORMAT}
     key = {"kind": kind, "x": x.tolist(), "t0": t0.tolist(), **settings}
-    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:20]
+    digest, path = cache_file(kind, key, cache_dir)
     settings["key"] = digest
-    path = None
     if cache:
-        import pathlib
-
-        folder = pathlib.Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
-        path = folder / f"{kind}-{digest}.npz"
-        if path.exists():
-            try:
-                with np.load(path, allow_pickle=False) as data:
-                    arrays = {k: data[k] for k in data.files if k != "settings"}
-                    stored = json.loads(str(data["settings"]))
-                if stored.get("key") == digest:
-                    return _map_from_arrays(kind, stored, arrays)
-            except (OSError, ValueError, KeyError):   # a damaged file: recompute it
-                pass
+        hit = load_cached(path, digest)
+        if hit is not None:
+            return _map_from_arrays(kind, *hit)
     m = _compute(kind, x, t0, settings, bool(progress))
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        # a name of its own per process: two builds (or test workers) may write the same map at once
-        tmp = path.with_name(f"{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.npz")
-        np.savez_compressed(tmp, settings=np.array(json.dumps(settings)), **_map_arrays(m))
-        os.replace(tmp, path)
+    if cache:
+        save_cached(path, settings, _map_arrays(m))
     return m
 
 
