@@ -912,24 +912,21 @@ def _decide(m, pid, fsp, found, min_improvement, given):
     what = "the requirement at the given T0" if given else "the requirement"
     if pid.design is None and fsp.design is None:    # pragma: no cover - the FSP rule always gives a design
         raise ValueError("neither T0 rule gives a design for this process in the searched range")
-    if pid.design is None:
-        why = ("the PID of eq. 2.20 needs L < 2 tau for an unstable process" if m.kind == "unstable"
-               else "the PID rule (eqs. 2.18-2.20) gives no design in the searched T0 range")
+    if pid.design is None or fsp.design is None:
+        only, absent = (fsp, "PID") if pid.design is None else (pid, "FSP")
+        if pid.design is None:
+            why = ("the PID of eq. 2.20 needs L < 2 tau for an unstable process" if m.kind == "unstable"
+                   else "the PID rule (eqs. 2.18-2.20) gives no design in the searched T0 range")
+        else:
+            why = "the FSP rule gives no design in the searched T0 range"
         short = ""
-        if not fsp.met:
-            short = (f"; it does not meet {what} either (robustness slack {found['fsp']['slack']:.3f}, 1 would "
-                     "meet it): its most robust tuning is shown")
-            warnings.warn(f"the PID has no design and no FSP tuning meets the requirement; the most robust FSP "
-                          f"tuning found is returned ({fsp.limited_by})", UserWarning, stacklevel=3)
-        return "FSP", f"{why}, so the FSP is the only structure of the two{short}."
-    if fsp.design is None:
-        short = ""
-        if not pid.met:
-            short = (f"; the PID does not meet {what} either (robustness slack {found['pid']['slack']:.3f}, 1 "
-                     "would meet it)")
-            warnings.warn(f"the FSP has no design and no PID tuning meets the requirement; the most robust PID "
-                          f"tuning found is returned ({pid.limited_by})", UserWarning, stacklevel=3)
-        return "PID", f"the FSP rule gives no design in the searched T0 range{short}."
+        if not only.met:
+            short = (f"; the {only.name} does not meet {what} either (robustness slack "
+                     f"{found[only.structure]['slack']:.3f}, 1 would meet it): its most robust tuning is shown")
+            warnings.warn(f"the {absent} has no design and no {only.name} tuning meets the requirement; the most "
+                          f"robust {only.name} tuning found is returned ({only.limited_by})", UserWarning,
+                          stacklevel=3)
+        return only.name, f"{why}, so the {only.name} is the only structure of the two{short}."
     if pid.met and fsp.met:
         if not (np.isfinite(pid.J) and np.isfinite(fsp.J)):
             better = "FSP" if np.isfinite(fsp.J) else "PID"
