@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 import deadtime as dt
+from plant_cases import random_plant
 from deadtime.csg import CSG, csg_constants
 
 MOTOR = dt.DelayedTF([2.0], [1.0, 12.0, 24.0])          # eq. 5.52
@@ -31,12 +32,7 @@ def _random_hessians(rng, n):
     out = []
     while len(out) < n:
         kind = rng.integers(4)
-        K, T, L = rng.uniform(0.2, 3), rng.uniform(0.3, 5), rng.uniform(0, 2)
-        if kind < 3:
-            P = [dt.fopdt(K, T, L), dt.ipdt(K, L), dt.ufopdt(K, T, L)][kind]
-        else:                                       # underdamped, possibly with a right-half-plane zero
-            wn, z, nz = rng.uniform(0.5, 5), rng.uniform(0.05, 0.7), rng.uniform(-2, 2)
-            P = dt.DelayedTF([nz * wn ** 2, wn ** 2], [1.0, 2 * z * wn, wn ** 2], L)
+        P = random_plant(rng, kind)
         lam = 0.0 if rng.random() < 0.25 else 10 ** rng.uniform(-3, 3)
         try:
             g = dt.GPC(P, int(rng.integers(2, 30)), 2, lam, Ts=float(rng.choice([0.02, 0.1, 0.5])))
