@@ -56,7 +56,7 @@ import numpy as np
 
 from .fsp import FirstOrderModel, first_order_model, fsp_tuning
 from .indices import margins, performance_index, robustness_index, uncertainty_bound
-from .maps import ri_grid
+from .maps import ProcessMap, ri_grid
 from .pid import pid_from_fsp
 from .plants import DelayedTF, as_delayed_tf
 from .signals import step
@@ -1027,8 +1027,6 @@ def recommend_from_map(pmap, x, *, model_error=None, DM_min=None, Ms_max=None, m
     ...       f"J ratio {rec.fsp.J / rec.pid.J:.2f}")
     FSP: T0/L PID 0.200, FSP 0.316, J ratio 0.58
     """
-    from .maps import ProcessMap
-
     if not isinstance(pmap, ProcessMap):
         raise ParameterTypeError(f"pmap must be a deadtime.maps.ProcessMap; got a {type(pmap).__name__}")
     x = check_positive("x (L/tau, or L for the integrating class)", x)

@@ -1793,6 +1793,8 @@ def recommend_explorer(process="1, 1, 0.5", kind="stable", model_error=0.02, req
     >>> box.children[3].value           # the message line: what to do
     'Type a process and press Recommend.'
     """
+    import warnings
+
     import ipywidgets as ipw
     import matplotlib.pyplot as plt
 
@@ -1834,8 +1836,7 @@ def recommend_explorer(process="1, 1, 0.5", kind="stable", model_error=0.02, req
         try:
             proc = read_process(tp.value)
             req = {"Ms <=": {"Ms_max": fv.value}, "DM >= (s)": {"DM_min": fv.value},
-                   "DM >= (x L)": {"DM_min": f"{fv.value!r}L" if fv.value > 0 else fv.value}}[dr.value]
-            import warnings
+                   "DM >= (x L)": {"DM_min": f"{fv.value!r}L"}}[dr.value]
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", UserWarning)
                 rec = recommend(proc, model_error=se.value, **req)
